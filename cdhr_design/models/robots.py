@@ -1,0 +1,187 @@
+"""Ready assemblies: the full robot model 2.40 for any parameter set.
+
+``build(robot, cable=..., actuator=..., friction=...)`` joins, per Fig. 2.9,
+
+    voltage -> actuator --(nut: dF, v_a)-- cable pairs --(anchors: dF, v_j)-- chain
+                 |                            |  F1, F2 (signals)
+                 +--(shaft: tau_f, w)-- friction
+
+with an optional bushing-friction element between the cables and the chain (5.13).
+The same robot can be built with any cable model and actuator model; the rigid cable
+lumps the motor inertia into the chain (J_l^T J_m / N_t^2 J_l) since an inertia on each
+side of an inextensible link would be in derivative causality.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import Robot, load_robot
+from . import actuator as act
+from . import cable as cab
+from . import friction as fri
+from .joint_chain import chain_component
+from .multibody import Chain
+from .ports import assemble
+from .routing import jacobian_for
+from .system import System
+
+CABLE_MODELS = cab.KINDS
+ACTUATOR_MODELS = ("dc_motor", "dc_motor_reduced", "torque_mode", "force_source")
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Which variant of each subsystem to assemble.
+
+    Attributes
+    ----------
+    cable : str
+        One of :data:`CABLE_MODELS` (default the reduced four-element pair, 2.25).
+    actuator : str
+        One of :data:`ACTUATOR_MODELS` (default the full DC motor, 2.17).
+    friction : bool
+        Include the actuator friction of the parameter set (screw-nut 2.22 or harmonic
+        drive 5.1).
+    bushing : bool
+        Include sliding-cable bushing friction (5.13), if the set has its parameters.
+    smoothing : float or None
+        None: exact sign() in the friction laws; a number: tanh(x / smoothing) with
+        smoothing in rad/s (motor speed) -- an approximation for the integrator.
+    """
+
+    cable: str = "four_element"
+    actuator: str = "dc_motor"
+    friction: bool = True
+    bushing: bool = False
+    smoothing: float | None = None
+
+
+def chain_of(robot: Robot) -> Chain:
+    """The rigid multibody chain of a parameter set."""
+    k, lk = robot.kinematics, robot.links
+    dh = np.column_stack([k.a, k.alpha, k.d, k.theta_offset])
+    tool = None
+    if k.tool is not None:
+        tool = _dh_transform(k.convention, *k.tool)
+    return Chain.from_dh(dh, k.convention, lk.mass, lk.com, lk.inertia, k.gravity,
+                         tool=tool, joint_map=k.joint_map)
+
+
+def _dh_transform(convention: str, a: float, alpha: float, d: float, theta: float):
+    ca_, sa, ct, st = np.cos(alpha), np.sin(alpha), np.cos(theta), np.sin(theta)
+    if convention == "modified":
+        return np.array([[ct, -st, 0, a], [st * ca_, ct * ca_, -sa, -sa * d],
+                         [st * sa, ct * sa, ca_, ca_ * d], [0, 0, 0, 1]])
+    return np.array([[ct, -st * ca_, st * sa, a * ct], [st, ct * ca_, -ct * sa, a * st],
+                     [0, sa, ca_, d], [0, 0, 0, 1]])
+
+
+def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> System:
+    """Assemble the model 2.40 of ``robot`` with the chosen subsystem variants.
+
+    Parameters
+    ----------
+    robot : Robot or str
+        Parameter set or its name / file path.
+    options : ModelOptions, optional
+        Variants; keyword arguments override its fields (``cable="rigid"``).
+
+    Returns
+    -------
+    System
+        Components ``actuator``, ``cables``, ``chain`` and, when present, ``friction``
+        and ``bushing``. ``system.meta`` holds the robot and the options.
+
+    Examples
+    --------
+    >>> sys_ = build("two_link_rig", cable="spring", friction=False)
+    >>> sys_.nx
+    10
+    """
+    robot = load_robot(robot) if isinstance(robot, str) else robot
+    opts = options or ModelOptions()
+    if kw:
+        opts = ModelOptions(**{**opts.__dict__, **kw})
+    if opts.cable not in CABLE_MODELS:
+        raise ValueError(f"cable model must be one of {CABLE_MODELS}, got {opts.cable!r}")
+    if opts.actuator not in ACTUATOR_MODELS:
+        raise ValueError(f"actuator model must be one of {ACTUATOR_MODELS}, got "
+                         f"{opts.actuator!r}")
+    n = robot.n_joints
+    rigid = opts.cable == "rigid"
+    kind = opts.actuator
+    if rigid and kind not in ("dc_motor", "force_source"):
+        raise ValueError(f"actuator model {kind!r} cannot drive a rigid cable (its inertia "
+                         "would be in derivative causality); use 'dc_motor' or "
+                         "'force_source', or an elastic cable")
+    if rigid and kind == "dc_motor":
+        kind = "dc_motor_rigid"
+    friction_kind = robot.actuator_friction if opts.friction else "none"
+    if kind == "force_source":
+        friction_kind = "none"
+    if rigid and friction_kind == "screw_nut":
+        raise ValueError("the screw-nut friction 2.22 depends on the cable tensions, which a "
+                         "rigid cable makes algebraic in the friction itself (an algebraic "
+                         "loop); use an elastic cable model or friction=False")
+    m = robot.motor
+    nt = robot.transmission_ratio
+    comps = []
+    a = act.actuator(n, resistance=m.resistance, inductance=m.inductance,
+                     torque_constant=m.torque_constant, inertia=robot.motor_inertia,
+                     damping=m.damping, ratio=nt, kind=kind, kp=robot.driver.kp,
+                     ki=robot.driver.ki, friction_port=friction_kind != "none")
+    mat = robot.cable_material
+    c = cab.cable_pair(n, length=robot.cables.length, preload=robot.cables.preload,
+                       K1=mat.K1, c2=mat.c2, K3=mat.K3, c3=mat.c3, kind=opts.cable)
+    rotor = act.reflected_inertia(robot.motor_inertia, nt) if kind == "dc_motor_rigid" \
+        else None
+    ch = chain_component(chain_of(robot), jacobian_for(robot), rotor_inertia=rotor)
+    comps += [a, c, ch]
+    bonds = [("actuator.cable", "cables.actuator")]
+    links = []
+    if friction_kind == "screw_nut":
+        s = robot.screw
+        comps.append(fri.screw_nut_friction(
+            n, ratio=nt, mean_diameter=s.mean_diameter, friction_angle=s.friction_angle,
+            lead_angle=s.lead_angle, gear_ratio=m.gear_ratio, smoothing=opts.smoothing))
+        links += [("cables.F1", "friction.F1"), ("cables.F2", "friction.F2")]
+    elif friction_kind == "harmonic":
+        h = robot.harmonic_friction
+        comps.append(fri.harmonic_friction(n, alpha=h.alpha, beta=h.beta))
+    if friction_kind != "none":
+        bonds.append(("actuator.friction", "friction.motor"))
+    if opts.bushing:
+        if robot.bushing_friction is None:
+            raise ValueError(f"robot {robot.name!r} has no [bushing_friction] parameters")
+        comps.append(fri.bushing_friction(n, params=robot.bushing_friction,
+                                          smoothing=opts.smoothing))
+        bonds += [("cables.joint", "bushing.cable"), ("bushing.joint", "chain.cables")]
+        links += [("chain.q", "bushing.q"), ("cables.F1", "bushing.F1"),
+                  ("cables.F2", "bushing.F2")]
+    else:
+        bonds.append(("cables.joint", "chain.cables"))
+    sys_ = assemble(robot.name, comps, bonds=bonds, links=links)
+    sys_.meta.update(robot=robot, options=opts, n_joints=n)
+    return sys_
+
+
+def state_at(system: System, q=None, qdot=None) -> np.ndarray:
+    """State vector of a robot System at joint angles ``q`` [rad] (momenta from qdot).
+
+    Cable strains and motor states are zero: the cables carry only their preload. The
+    momenta are M(q) qdot of the rigid chain (without a rigid cable's rotor inertia).
+    """
+    x = system.zero_state()
+    n = system.meta["n_joints"]
+    q = np.zeros(n) if q is None else np.asarray(q, dtype=float)
+    sl = system.component_states["chain"]
+    idx = np.arange(sl.start, sl.stop)
+    x[idx[:n]] = q
+    if qdot is not None:
+        robot = system.meta["robot"]
+        chain = chain_of(robot)
+        x[idx[n:]] = chain.mass_matrix(q) @ np.asarray(qdot, dtype=float)
+    return x

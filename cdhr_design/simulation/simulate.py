@@ -1,0 +1,267 @@
+"""Integrate a System, optionally with a discrete controller in the loop.
+
+The inputs are held constant between sample instants (zero-order hold at ``rate``, the
+200 Hz of the real-time target of appendix C by default), exactly as a digital
+controller drives the motor drivers. Integration inside each interval is by a stiff
+implicit method: CasADi's CVODES (BDF, default) or IDAS, or scipy's BDF / Radau.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import casadi as ca
+import numpy as np
+
+from ..models.system import System
+
+METHODS = ("cvodes", "idas", "bdf", "radau")
+
+
+class SimulationError(RuntimeError):
+    """The integrator failed; the message says when and with which status."""
+
+
+class Controller(Protocol):
+    """A discrete controller run at the sample rate.
+
+    ``measurements`` names the system outputs (or states) it reads; ``step`` returns the
+    full input vector of the system, held until the next sample.
+    """
+
+    measurements: Sequence[str]
+
+    def reset(self) -> None:
+        """Clear the controller's internal state before a run."""
+
+    def step(self, t: float, y: np.ndarray, reference: np.ndarray | None) -> np.ndarray:
+        """Input vector at sample time ``t`` [s] from the measurements ``y``."""
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Time histories of a simulation run (all SI).
+
+    Attributes
+    ----------
+    t : (N+1,) sample instants [s]
+    x : (N+1, nx) states
+    u : (N+1, nu) inputs held on [t_k, t_k+1) (the last row repeats the previous one)
+    outputs : dict of name -> (N+1, k) arrays of the requested outputs
+    """
+
+    system_name: str
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    outputs: dict[str, np.ndarray]
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    method: str
+    rate: float
+    wall_time: float
+    energy: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def state(self, name: str) -> np.ndarray:
+        """History of the state called ``name``."""
+        return self.x[:, self.state_names.index(name)]
+
+    def input(self, name: str) -> np.ndarray:
+        """History of the input called ``name``."""
+        return self.u[:, self.input_names.index(name)]
+
+    def output(self, name: str) -> np.ndarray:
+        """History of output ``name`` ((N+1,) or (N+1, k))."""
+        if name not in self.outputs:
+            raise KeyError(f"output {name!r} was not recorded (recorded: "
+                           f"{', '.join(self.outputs)})")
+        y = self.outputs[name]
+        return y[:, 0] if y.shape[1] == 1 else y
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock time."""
+        return float(self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12)
+
+    def plot(self, outputs: Sequence[str] | None = None, **kw):
+        """Plot the outputs against time (see :func:`cdhr_design.plotting.plot_simulation`)."""
+        from ..plotting.simulation import plot_simulation
+
+        return plot_simulation(self, outputs=outputs, **kw)
+
+
+def _input_function(inputs, nu: int) -> Callable[[float], np.ndarray]:
+    if inputs is None:
+        return lambda _t: np.zeros(nu)
+    if callable(inputs):
+        def fun(t):
+            u = np.asarray(inputs(t), dtype=float).reshape(-1)
+            if u.size != nu:
+                raise ValueError(f"inputs(t) returned {u.size} values, the system has {nu}")
+            return u
+        return fun
+    const = np.asarray(inputs, dtype=float).reshape(-1)
+    if const.size != nu:
+        raise ValueError(f"inputs has {const.size} values, the system has {nu}")
+    return lambda _t: const
+
+
+def simulate(system: System, t_final: float, *, x0=None, inputs=None,
+             controller: Controller | None = None, reference=None, rate: float = 200.0,
+             method: str = "cvodes", rtol: float = 1e-8, atol: float = 1e-10,
+             outputs: Sequence[str] | None = None,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    """Simulate ``system`` from ``x0`` for ``t_final`` seconds.
+
+    Parameters
+    ----------
+    system : System
+        Assembled model.
+    t_final : float
+        Duration [s].
+    x0 : array, optional
+        Initial state (default zero).
+    inputs : array or callable, optional
+        Constant input vector or a function t [s] -> input vector, sampled at the sample
+        instants and held (added to the controller output when both are given).
+    controller : Controller, optional
+        Discrete controller in the loop, run at ``rate``.
+    reference : callable, optional
+        t [s] -> reference passed to the controller.
+    rate : float
+        Sample rate [Hz] of the hold and of the recorded histories.
+    method : str
+        ``"cvodes"`` (default), ``"idas"``, ``"bdf"`` or ``"radau"``.
+    rtol, atol : float
+        Integrator tolerances.
+    outputs : sequence of str, optional
+        Outputs to record (default: all signals of the system).
+    progress : callable, optional
+        Called with the fraction done (0..1) about every 5 %.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    SimulationError
+        If the integrator fails, with the time and the solver's message.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if not (t_final > 0 and rate > 0):
+        raise ValueError("t_final and rate must be positive")
+    dt = 1.0 / rate
+    steps = max(1, int(round(t_final * rate)))
+    t = np.arange(steps + 1) * dt
+    x = np.zeros(system.nx) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    if x.size != system.nx:
+        raise ValueError(f"x0 has {x.size} entries, the system has {system.nx} states")
+    ufun = _input_function(inputs, system.nu)
+    names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
+        if outputs is None else list(outputs)
+    yfun = system.output_function(names)
+    meas = None
+    if controller is not None:
+        controller.reset()
+        meas = _measurement_function(system, controller.measurements)
+    step = _stepper(system, dt, method, rtol, atol)
+    xs = np.zeros((steps + 1, system.nx))
+    us = np.zeros((steps + 1, max(system.nu, 0)))
+    xs[0] = x
+    start = time.perf_counter()
+    open_loop = controller is None and method in ("cvodes", "idas")
+    if open_loop:
+        us[:-1] = np.array([ufun(tk) for tk in t[:-1]]).reshape(steps, system.nu)
+        xs[1:] = _run_open_loop(system, dt, method, rtol, atol, x, us[:-1], steps)
+    else:
+        next_report = 0.05
+        for k in range(steps):
+            u = ufun(t[k])
+            if controller is not None:
+                r = None if reference is None else np.asarray(reference(t[k]), float)
+                u = u + np.asarray(controller.step(t[k], meas(x, u), r), float).reshape(-1)
+            us[k] = u
+            try:
+                x = step(x, u)
+            except RuntimeError as exc:
+                raise SimulationError(f"{method} failed in [{t[k]:.4g}, {t[k + 1]:.4g}] s: "
+                                      f"{str(exc).splitlines()[-1][:200]}") from None
+            xs[k + 1] = x
+            if progress is not None and (k + 1) / steps >= next_report:
+                progress((k + 1) / steps)
+                next_report += 0.05
+    wall = time.perf_counter() - start
+    us[-1] = us[-2] if steps else us[-1]
+    if not np.all(np.isfinite(xs)):
+        bad = int(np.argmax(~np.all(np.isfinite(xs), axis=1)))
+        raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s")
+    ymat = np.asarray(yfun.map(steps + 1)(xs.T, us.T)).T
+    recorded, col = {}, 0
+    for n in names:
+        k = int(system.outputs[n].numel())
+        recorded[n] = ymat[:, col:col + k]
+        col += k
+    energy = np.asarray(system.energy_function.map(steps + 1)(xs.T)).ravel()
+    if progress is not None:
+        progress(1.0)
+    return SimulationResult(system_name=system.name, t=t, x=xs, u=us, outputs=recorded,
+                            state_names=system.state_names, input_names=system.input_names,
+                            method=method, rate=rate, wall_time=wall, energy=energy)
+
+
+def _measurement_function(system: System, names: Sequence[str]):
+    exprs = []
+    for n in names:
+        if n in system.outputs:
+            exprs.append(ca.vec(system.outputs[n]))
+        elif n in system.state_names:
+            exprs.append(system.x[system.state_index(n)])
+        else:
+            raise KeyError(f"controller measurement {n!r} is neither an output nor a state "
+                           f"of {system.name!r}")
+    fun = ca.Function("meas", [system.x, system.u], [ca.vertcat(*exprs)])
+    return lambda x, u: np.asarray(fun(x, u)).ravel()
+
+
+def _integrator(system: System, dt: float, method: str, rtol: float, atol: float):
+    dae = {"x": system.x, "p": system.u, "ode": system.xdot}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
+    return ca.integrator("F", method, dae, 0.0, dt, opts)
+
+
+def _run_open_loop(system, dt, method, rtol, atol, x0, us, steps) -> np.ndarray:
+    F = _integrator(system, dt, method, rtol, atol)
+    acc = F.mapaccum("sim", steps)
+    try:
+        out = acc(x0=x0, p=us.T)
+    except RuntimeError as exc:
+        raise SimulationError(f"{method} failed: {str(exc).splitlines()[-1][:200]}") from None
+    return np.asarray(out["xf"]).T
+
+
+def _stepper(system: System, dt: float, method: str, rtol: float, atol: float):
+    if method in ("cvodes", "idas"):
+        F = _integrator(system, dt, method, rtol, atol)
+
+        def step(x, u):
+            return np.asarray(F(x0=x, p=u)["xf"]).ravel()
+        return step
+    from scipy.integrate import solve_ivp
+
+    f, jac = system.f, ca.Function("J", [system.x, system.u],
+                                   [ca.jacobian(system.xdot, system.x)])
+    scipy_method = {"bdf": "BDF", "radau": "Radau"}[method]
+
+    def step(x, u):
+        sol = solve_ivp(lambda _t, z: np.asarray(f(z, u)).ravel(), (0.0, dt), x,
+                        method=scipy_method, jac=lambda _t, z: np.asarray(jac(z, u)),
+                        rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(sol.message)
+        return sol.y[:, -1]
+    return step
