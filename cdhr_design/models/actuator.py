@@ -85,7 +85,7 @@ def actuator(n: int, *, resistance, inductance, torque_constant, inertia, dampin
         Ports ``"cable"`` (nut force dF in [N] and velocity out [m/s]; ``effort_in``
         except for the rigid variants, which are ``flow_in``) and optionally
         ``"friction"``; signals ``current`` [A], ``speed`` [rad/s], ``velocity`` [m/s],
-        ``torque`` (k_m i) [N m], ``voltage`` [V].
+        ``torque`` (k_m i) [N m], ``voltage`` [V], ``drive`` (k_m i - c_m omega) [N m].
     """
     if kind not in KINDS:
         raise ValueError(f"actuator kind must be one of {KINDS}, got {kind!r}")
@@ -154,7 +154,8 @@ def actuator(n: int, *, resistance, inductance, torque_constant, inertia, dampin
         ports=ports, inputs=inputs, input_names=input_names,
         supplied=ca.dot(voltage, i),
         signals=[("current", i), ("speed", omega), ("velocity", Nt * omega),
-                 ("torque", torque), ("voltage", voltage)],
+                 ("torque", torque), ("voltage", voltage),
+                 ("drive", torque - c * omega)],
         description=f"{n} linear actuators ({kind}), eq. 2.17")
 
 

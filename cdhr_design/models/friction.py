@@ -82,8 +82,11 @@ def bushing_force(F, q, v_s, *, a1, a2, b11, b12, b21, b22, c1, c2,
     return s**2 * ((1 + s) / 2 * pos + (1 - s) / 2 * neg)
 
 
+LAWS = ("exact", "karnopp", "tanh")
+
+
 def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_angle,
-                       gear_ratio, smoothing: float | None = None,
+                       gear_ratio, law: str = "exact", band: float = 1e-2,
                        name: str = "friction") -> Component:
     """Screw-nut friction as an R-component on the motor shaft (eq. 2.22).
 
@@ -93,22 +96,50 @@ def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_ang
     that the motor feels exactly 2.22. At rest (exact sign) tau_f = N_t dF holds the
     load: the drive is not back-drivable.
 
+    Parameters
+    ----------
+    law : str
+        ``"exact"``: 2.22 with sign(omega) (0 at rest). ``"karnopp"``: 2.22 for
+        |omega| >= band; inside the band the drive sticks -- the friction cancels the
+        motor's drive torque up to the breakaway torques of 2.22 (the set-valued law at
+        rest, made single-valued by Karnopp's band). ``"tanh"``: sign replaced by
+        tanh(omega / band). Exact and Karnopp agree outside the band; stiff integrators
+        cope with Karnopp's law but not with the chattering sliding mode of the exact one
+        at rest.
+    band : float
+        Karnopp velocity band or tanh width [rad/s at the motor].
+
     Port ``"motor"`` (flow_in: receives -omega_m, returns tau_f [N m]); signal inputs
-    ``F1``, ``F2`` (cable tensions [N]); signal ``torque`` (tau_f) and ``load`` (2.22).
+    ``F1``, ``F2`` (cable tensions [N]) and, for Karnopp, ``drive`` (motor torque minus
+    viscous torque k_m i - c_m omega [N m]); signals ``torque`` (tau_f) and ``load``
+    (the 2.22 torque the motor feels).
     """
+    if law not in LAWS:
+        raise ValueError(f"screw-nut friction law must be one of {LAWS}, got {law!r}")
     w_in = ca.SX.sym(f"{name}_w", n)
     omega = -w_in
     F1, F2 = ca.SX.sym(f"{name}_F1", n), ca.SX.sym(f"{name}_F2", n)
-    load = screw_nut_torque(omega, F1, F2, mean_diameter=_dm(mean_diameter, n),
-                            friction_angle=np.broadcast_to(friction_angle, (n,)),
-                            lead_angle=np.broadcast_to(lead_angle, (n,)),
-                            gear_ratio=_dm(gear_ratio, n), smoothing=smoothing)
+    geom = dict(mean_diameter=_dm(mean_diameter, n),
+                friction_angle=np.broadcast_to(friction_angle, (n,)),
+                lead_angle=np.broadcast_to(lead_angle, (n,)), gear_ratio=_dm(gear_ratio, n))
+    inputs = [("F1", F1), ("F2", F2)]
+    if law == "karnopp":
+        drive = ca.SX.sym(f"{name}_drive", n)
+        inputs.append(("drive", drive))
+        slip = screw_nut_torque(omega, F1, F2, **geom)
+        brake_fwd = -screw_nut_torque(ca.DM.ones(n), F1, F2, **geom)   # A >= 0
+        brake_bwd = screw_nut_torque(-ca.DM.ones(n), F1, F2, **geom)   # B >= 0
+        stick = ca.fmin(ca.fmax(-drive, -brake_fwd), brake_bwd)
+        load = ca.if_else(ca.fabs(omega) < band, stick, slip)
+    else:
+        load = screw_nut_torque(omega, F1, F2, smoothing=band if law == "tanh" else None,
+                                **geom)
     tau = load + _dm(ratio, n) * (F1 - F2)
     return component(
         name, ports=[Port("motor", "flow_in", w_in, tau, "N m", "rad/s")],
-        dissipation=ca.dot(tau, w_in), signal_inputs=[("F1", F1), ("F2", F2)],
+        dissipation=ca.dot(tau, w_in), signal_inputs=inputs,
         signals=[("torque", tau), ("load", load)],
-        description=f"{n} screw-nut friction elements (2.22)")
+        description=f"{n} screw-nut friction elements (2.22, {law})")
 
 
 def harmonic_friction(n: int, *, alpha, beta, name: str = "friction") -> Component:

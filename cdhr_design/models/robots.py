@@ -47,16 +47,23 @@ class ModelOptions:
         drive 5.1).
     bushing : bool
         Include sliding-cable bushing friction (5.13), if the set has its parameters.
-    smoothing : float or None
-        None: exact sign() in the friction laws; a number: tanh(x / smoothing) with
-        smoothing in rad/s (motor speed) -- an approximation for the integrator.
+    friction_law : str
+        Screw-nut friction law: ``"exact"`` (2.22 with sign(), the default of the
+        model), ``"karnopp"`` (2.22 outside a velocity band, sticking inside: what the
+        simulator uses, see :func:`for_simulation`) or ``"tanh"`` (smoothed sign).
+    friction_band : float
+        Karnopp band / tanh width [rad/s of the motor].
+    bushing_smoothing : float or None
+        None: exact direction switch in 5.13; a number: tanh width [m/s].
     """
 
     cable: str = "four_element"
     actuator: str = "dc_motor"
     friction: bool = True
     bushing: bool = False
-    smoothing: float | None = None
+    friction_law: str = "exact"
+    friction_band: float = 1e-2
+    bushing_smoothing: float | None = None
 
 
 def chain_of(robot: Robot) -> Chain:
@@ -138,7 +145,8 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
                        K1=mat.K1, c2=mat.c2, K3=mat.K3, c3=mat.c3, kind=opts.cable)
     rotor = act.reflected_inertia(robot.motor_inertia, nt) if kind == "dc_motor_rigid" \
         else None
-    ch = chain_component(chain_of(robot), jacobian_for(robot), rotor_inertia=rotor)
+    chain = chain_of(robot)
+    ch = chain_component(chain, jacobian_for(robot), rotor_inertia=rotor)
     comps += [a, c, ch]
     bonds = [("actuator.cable", "cables.actuator")]
     links = []
@@ -146,8 +154,11 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
         s = robot.screw
         comps.append(fri.screw_nut_friction(
             n, ratio=nt, mean_diameter=s.mean_diameter, friction_angle=s.friction_angle,
-            lead_angle=s.lead_angle, gear_ratio=m.gear_ratio, smoothing=opts.smoothing))
+            lead_angle=s.lead_angle, gear_ratio=m.gear_ratio, law=opts.friction_law,
+            band=opts.friction_band))
         links += [("cables.F1", "friction.F1"), ("cables.F2", "friction.F2")]
+        if opts.friction_law == "karnopp":
+            links.append(("actuator.drive", "friction.drive"))
     elif friction_kind == "harmonic":
         h = robot.harmonic_friction
         comps.append(fri.harmonic_friction(n, alpha=h.alpha, beta=h.beta))
@@ -157,14 +168,14 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
         if robot.bushing_friction is None:
             raise ValueError(f"robot {robot.name!r} has no [bushing_friction] parameters")
         comps.append(fri.bushing_friction(n, params=robot.bushing_friction,
-                                          smoothing=opts.smoothing))
+                                          smoothing=opts.bushing_smoothing))
         bonds += [("cables.joint", "bushing.cable"), ("bushing.joint", "chain.cables")]
         links += [("chain.q", "bushing.q"), ("cables.F1", "bushing.F1"),
                   ("cables.F2", "bushing.F2")]
     else:
         bonds.append(("cables.joint", "chain.cables"))
     sys_ = assemble(robot.name, comps, bonds=bonds, links=links)
-    sys_.meta.update(robot=robot, options=opts, n_joints=n)
+    sys_.meta.update(robot=robot, options=opts, n_joints=n, chain=chain)
     return sys_
 
 
@@ -181,7 +192,6 @@ def state_at(system: System, q=None, qdot=None) -> np.ndarray:
     idx = np.arange(sl.start, sl.stop)
     x[idx[:n]] = q
     if qdot is not None:
-        robot = system.meta["robot"]
-        chain = chain_of(robot)
+        chain = system.meta.get("chain") or chain_of(system.meta["robot"])
         x[idx[n:]] = chain.mass_matrix(q) @ np.asarray(qdot, dtype=float)
     return x

@@ -232,7 +232,8 @@ class System:
         Returns
         -------
         control.StateSpace
-            With ``states``, ``inputs`` and ``outputs`` named after the model.
+            With ``states``, ``inputs`` and ``outputs`` named after the model (python-control
+            reserves '.', so ``"actuator.V[0]"`` becomes ``"actuator:V[0]"``).
         """
         import control
 
@@ -253,5 +254,8 @@ class System:
             inputs = ["none"]
         else:
             inputs = list(self.input_names)
-        return control.ss(a, b, c, d, states=list(self.state_names), inputs=inputs,
-                          outputs=labels, name=self.name)
+        def label(names):   # python-control reserves '.', so "comp.state" -> "comp:state"
+            return [n.replace(".", ":") for n in names]
+
+        return control.ss(a, b, c, d, states=label(self.state_names), inputs=label(inputs),
+                          outputs=label(labels), name=self.name)

@@ -60,3 +60,18 @@ def match_key(key: str, field: str, quantity: str) -> float | None:
 def accepted_keys(field: str, quantity: str) -> list[str]:
     """All keys under which ``field`` may appear in a parameter file."""
     return [f"{field}_{s}" if s else field for s in UNITS[quantity]]
+
+
+#: how each quantity's SI unit is written in tables and figures
+LABELS: dict[str, str] = {
+    "ohm": "ohm", "H": "H", "Nm_A": "N m/A", "kg_m2": "kg m^2", "Nms_rad": "N m s/rad",
+    "rad_s": "rad/s", "A": "A", "V": "V", "V_A": "V/A", "V_As": "V/(A s)", "m": "m",
+    "m_rev": "m/rev", "rad": "rad", "kg": "kg", "kg_m": "kg/m", "N": "N", "Ns": "N s",
+    "Nm": "N m", "s_rad": "s/rad", "m_s2": "m/s^2", "Pa": "Pa", "N_V": "N/V", "Hz": "Hz",
+    "1": "-",
+}
+
+
+def label(quantity: str) -> str:
+    """Printable SI unit of ``quantity``."""
+    return LABELS[quantity]

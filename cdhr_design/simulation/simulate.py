@@ -51,6 +51,9 @@ class SimulationResult:
     x : (N+1, nx) states
     u : (N+1, nu) inputs held on [t_k, t_k+1) (the last row repeats the previous one)
     outputs : dict of name -> (N+1, k) arrays of the requested outputs
+    energy : (N+1,) stored energy H(x(t)) [J]
+    supplied_energy, dissipated_energy : (N+1,) time integrals of the supplied and
+        dissipated power from t = 0 [J], integrated with the states (quadratures)
     """
 
     system_name: str
@@ -64,6 +67,8 @@ class SimulationResult:
     rate: float
     wall_time: float
     energy: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    supplied_energy: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    dissipated_energy: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def state(self, name: str) -> np.ndarray:
         """History of the state called ``name``."""
@@ -172,12 +177,13 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     step = _stepper(system, dt, method, rtol, atol)
     xs = np.zeros((steps + 1, system.nx))
     us = np.zeros((steps + 1, max(system.nu, 0)))
+    qs = np.zeros((steps, 2))
     xs[0] = x
     start = time.perf_counter()
     open_loop = controller is None and method in ("cvodes", "idas")
     if open_loop:
         us[:-1] = np.array([ufun(tk) for tk in t[:-1]]).reshape(steps, system.nu)
-        xs[1:] = _run_open_loop(system, dt, method, rtol, atol, x, us[:-1], steps)
+        xs[1:], qs[:] = _run_open_loop(system, dt, method, rtol, atol, x, us[:-1], steps)
     else:
         next_report = 0.05
         for k in range(steps):
@@ -187,10 +193,10 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
                 u = u + np.asarray(controller.step(t[k], meas(x, u), r), float).reshape(-1)
             us[k] = u
             try:
-                x = step(x, u)
+                x, qs[k] = step(x, u)
             except RuntimeError as exc:
                 raise SimulationError(f"{method} failed in [{t[k]:.4g}, {t[k + 1]:.4g}] s: "
-                                      f"{str(exc).splitlines()[-1][:200]}") from None
+                                      f"{_last_line(exc)}") from None
             xs[k + 1] = x
             if progress is not None and (k + 1) / steps >= next_report:
                 progress((k + 1) / steps)
@@ -211,7 +217,9 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
         progress(1.0)
     return SimulationResult(system_name=system.name, t=t, x=xs, u=us, outputs=recorded,
                             state_names=system.state_names, input_names=system.input_names,
-                            method=method, rate=rate, wall_time=wall, energy=energy)
+                            method=method, rate=rate, wall_time=wall, energy=energy,
+                            supplied_energy=np.concatenate([[0.0], np.cumsum(qs[:, 0])]),
+                            dissipated_energy=np.concatenate([[0.0], np.cumsum(qs[:, 1])]))
 
 
 def _measurement_function(system: System, names: Sequence[str]):
@@ -229,7 +237,8 @@ def _measurement_function(system: System, names: Sequence[str]):
 
 
 def _integrator(system: System, dt: float, method: str, rtol: float, atol: float):
-    dae = {"x": system.x, "p": system.u, "ode": system.xdot}
+    dae = {"x": system.x, "p": system.u, "ode": system.xdot,
+           "quad": ca.vertcat(system.supplied, system.dissipation)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
     return ca.integrator("F", method, dae, 0.0, dt, opts)
 
@@ -240,8 +249,16 @@ def _run_open_loop(system, dt, method, rtol, atol, x0, us, steps) -> np.ndarray:
     try:
         out = acc(x0=x0, p=us.T)
     except RuntimeError as exc:
-        raise SimulationError(f"{method} failed: {str(exc).splitlines()[-1][:200]}") from None
-    return np.asarray(out["xf"]).T
+        raise SimulationError(f"{method} failed: {_last_line(exc)}") from None
+    return np.asarray(out["xf"]).T, np.asarray(out["qf"]).T
+
+
+def _last_line(exc: Exception) -> str:
+    lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+    for ln in lines:
+        if "returned" in ln or "failed" in ln.lower():
+            return ln.strip()[:240]
+    return (lines[-1] if lines else repr(exc))[:240]
 
 
 def _stepper(system: System, dt: float, method: str, rtol: float, atol: float):
@@ -249,19 +266,24 @@ def _stepper(system: System, dt: float, method: str, rtol: float, atol: float):
         F = _integrator(system, dt, method, rtol, atol)
 
         def step(x, u):
-            return np.asarray(F(x0=x, p=u)["xf"]).ravel()
+            out = F(x0=x, p=u)
+            return np.asarray(out["xf"]).ravel(), np.asarray(out["qf"]).ravel()
         return step
     from scipy.integrate import solve_ivp
 
-    f, jac = system.f, ca.Function("J", [system.x, system.u],
-                                   [ca.jacobian(system.xdot, system.x)])
+    # quadratures of supplied and dissipated power appended as two extra states
+    rhs = ca.vertcat(system.xdot, system.supplied, system.dissipation)
+    z = ca.vertcat(system.x, ca.SX.sym("E", 2))
+    rhs = ca.substitute(rhs, system.x, z[:system.nx])
+    f = ca.Function("f", [z, system.u], [rhs])
+    jac = ca.Function("J", [z, system.u], [ca.jacobian(rhs, z)])
     scipy_method = {"bdf": "BDF", "radau": "Radau"}[method]
 
     def step(x, u):
-        sol = solve_ivp(lambda _t, z: np.asarray(f(z, u)).ravel(), (0.0, dt), x,
-                        method=scipy_method, jac=lambda _t, z: np.asarray(jac(z, u)),
-                        rtol=rtol, atol=atol)
+        sol = solve_ivp(lambda _t, zz: np.asarray(f(zz, u)).ravel(), (0.0, dt),
+                        np.concatenate([x, [0.0, 0.0]]), method=scipy_method,
+                        jac=lambda _t, zz: np.asarray(jac(zz, u)), rtol=rtol, atol=atol)
         if not sol.success:
             raise RuntimeError(sol.message)
-        return sol.y[:, -1]
+        return sol.y[:-2, -1], sol.y[-2:, -1]
     return step

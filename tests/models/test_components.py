@@ -37,18 +37,18 @@ def _cables(kind, n=N):
                           K1=MAT.K1, c2=MAT.c2, K3=MAT.K3, c3=MAT.c3, kind=kind)
 
 
-def _screw(n=N, smoothing=None):
+def _screw(n=N, law="exact"):
     s = ROBOT.screw
     return fri.screw_nut_friction(n, ratio=ROBOT.transmission_ratio[:n],
                                   mean_diameter=s.mean_diameter[:n],
                                   friction_angle=s.friction_angle[:n],
                                   lead_angle=s.lead_angle[:n],
-                                  gear_ratio=ROBOT.motor.gear_ratio[:n], smoothing=smoothing)
+                                  gear_ratio=ROBOT.motor.gear_ratio[:n], law=law)
 
 
 def _all_components():
     out = [_actuator(k) for k in act.KINDS] + [_cables(k) for k in cab.KINDS]
-    out += [_screw(), _screw(smoothing=0.5),
+    out += [_screw(), _screw(law="tanh"), _screw(law="karnopp"),
             fri.harmonic_friction(N, alpha=0.0777, beta=0.02),
             fri.bushing_friction(N, params=params.load_robot("gear_joint_bench")
                                  .bushing_friction)]

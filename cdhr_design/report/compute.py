@@ -1,0 +1,224 @@
+"""The main job's computations: parameters, rest pose, modes, open-loop run, power balance.
+
+Everything here returns data; :mod:`cdhr_design.report.html` writes the files and
+:mod:`cdhr_design.plotting.report_figures` draws the figures.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..models import robots
+from ..models.system import System
+from ..params import Robot, load_robot
+from ..params.schema import numeric_fields
+from ..params.units import label
+from ..simulation import simulate
+from ..simulation.energy import EnergyAudit, PowerBalanceCheck, energy_audit, power_balance_check
+from ..simulation.modes import ModalAnalysis, modal_analysis
+from ..simulation.simulate import SimulationResult
+
+SECTIONS = ("kinematics", "links", "motor", "driver", "screw", "cables", "routing",
+            "harmonic_friction", "bushing_friction", "force_sensors")
+
+
+@dataclass(frozen=True, eq=False)
+class ParameterRow:
+    """One line of the parameter table."""
+
+    section: str
+    name: str
+    value: str
+    unit: str
+    description: str
+
+
+@dataclass(frozen=True, eq=False)
+class VariantCheck:
+    """Power balance of one assembly variant."""
+
+    variant: str
+    states: int
+    check: PowerBalanceCheck
+
+
+@dataclass(frozen=True, eq=False)
+class StepRun:
+    """The open-loop voltage-step simulation."""
+
+    joint: int
+    voltage: float
+    t_on: float
+    t_off: float
+    result: SimulationResult
+    audit: EnergyAudit
+    friction_law: str
+
+
+@dataclass(frozen=True, eq=False)
+class ReportData:
+    """Everything the report shows."""
+
+    robot: Robot
+    parameters: tuple[ParameterRow, ...]
+    rest_pose: np.ndarray
+    rest_forces: dict[str, np.ndarray]
+    modes: ModalAnalysis
+    step: StepRun
+    variants: tuple[VariantCheck, ...]
+    timings: dict[str, float]
+
+
+def parameter_rows(robot: Robot) -> tuple[ParameterRow, ...]:
+    """The parameter set as table rows (values in SI with their units)."""
+    rows = []
+    for section in SECTIONS:
+        obj = getattr(robot, section)
+        if obj is None:
+            continue
+        for f in fields(obj):
+            value = getattr(obj, f.name)
+            if value is None:
+                continue
+            if f in numeric_fields(type(obj)):
+                arr = np.asarray(value, dtype=float)
+                doc = f.metadata["doc"]
+                if f.metadata["shape"] == "row_inertia":
+                    arr = np.array([np.diag(m) for m in arr])
+                    doc = "principal entries Ixx, Iyy, Izz of the inertia about the COM"
+                text = np.array2string(arr, precision=5, separator=", ",
+                                       max_line_width=90, suppress_small=False)
+                unit = label(f.metadata["quantity"])
+                rows.append(ParameterRow(section, f.name, text, unit, doc))
+            else:
+                rows.append(ParameterRow(section, f.name, str(value), "", f.metadata["doc"]))
+    mat = robot.cable_material
+    for f in numeric_fields(type(mat)):
+        value = getattr(mat, f.name)
+        if value is not None:
+            rows.append(ParameterRow("cable_material", f.name, f"{value:.5g}",
+                                     label(f.metadata["quantity"]),
+                                     f.metadata["doc"]))
+    return tuple(rows)
+
+
+def default_rest_guess(robot: Robot) -> np.ndarray:
+    """Hanging pose guess: a vertical-plane chain (first twist pi/2) with the first joint
+    pointing down, every other joint straight."""
+    q = np.zeros(robot.n_joints)
+    if abs(abs(robot.kinematics.alpha[0]) - np.pi / 2) < 1e-9:
+        q[0] = -np.pi / 2
+    return q
+
+
+def rest_state(system: System, q_guess) -> np.ndarray:
+    """The preloaded rest pose under gravity: chain and cable states in equilibrium with
+    the actuators at rest (zero current and speed)."""
+    x0 = robots.state_at(system, q=q_guess)
+    free = [n for n in system.state_names if n.startswith(("chain.", "cables."))]
+    return system.equilibrium(x0, None, free=free)
+
+
+def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
+                 step_joint: int | None = None, voltage: float = 12.0) -> ReportData:
+    """Compute the report of a robot (default the prototype of Table A.4).
+
+    Parameters
+    ----------
+    robot : Robot or str
+    fast : bool
+        Shorter simulation and fewer power samples (tests).
+    step_joint : int, optional
+        Actuator receiving the voltage step (default the last one).
+    voltage : float
+        Step amplitude [V].
+    """
+    robot = load_robot(robot) if isinstance(robot, str) else robot
+    timings = {}
+    t0 = time.perf_counter()
+    full = robots.build(robot)                       # exact friction law, 2.40
+    timings["build"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    x_rest = rest_state(full, default_rest_guess(robot))
+    n = robot.n_joints
+    q_rest = x_rest[full.component_states["chain"]][:n]
+    forces = {k: full.output(f"cables.{k}", x_rest) for k in ("dF", "F1", "F2")}
+    modes = modal_analysis(full, x_rest)
+    timings["rest_pose_and_modes"] = time.perf_counter() - t0
+    # open-loop voltage step (Karnopp stick-slip for the screw-nut: the exact sign law
+    # chatters at rest and the stiff integrator gives up)
+    t0 = time.perf_counter()
+    law = "karnopp" if robot.actuator_friction == "screw_nut" else "exact"
+    sim_sys = robots.build(robot, friction_law=law)
+    j = n - 1 if step_joint is None else int(step_joint)
+    t_on, t_off, t_end = (0.1, 0.6, 1.0) if fast else (0.1, 1.5, 3.0)
+
+    def inputs(t):
+        u = np.zeros(sim_sys.nu)
+        if t_on <= t < t_off:
+            u[j] = voltage
+        return u
+
+    xs0 = rest_state(sim_sys, q_rest)
+    res = simulate(sim_sys, t_end, x0=xs0, inputs=inputs, rate=1000.0, rtol=1e-8,
+                   atol=1e-12, outputs=["chain.q", "cables.dF", "actuator.current",
+                                        "actuator.speed", "actuator.voltage", "chain.ee"])
+    audit = energy_audit(res)
+    step = StepRun(joint=j, voltage=voltage, t_on=t_on, t_off=t_off, result=res,
+                   audit=audit, friction_law=law)
+    timings["step_simulation"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    variants = tuple(_variant_checks(robot, samples=8 if fast else 64))
+    timings["power_balance"] = time.perf_counter() - t0
+    return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
+                      rest_forces=forces, modes=modes, step=step, variants=variants,
+                      timings=timings)
+
+
+def random_states(system: System, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Random but physically scaled states and inputs of a robot System.
+
+    Joint angles within +-1 rad, joint rates within +-0.5 rad/s, motor currents within
+    +-5 A and speeds within +-300 rad/s, cable strains giving forces of a few hundred N,
+    inputs within +-24 V (or the corresponding commands).
+    """
+    rng = np.random.default_rng(seed)
+    robot = system.meta["robot"]
+    n = robot.n_joints
+    chain = system.meta["chain"]
+    sl = system.component_states["chain"]
+    xs = np.zeros((count, system.nx))
+    for k in range(count):
+        q = rng.uniform(-1, 1, n)
+        x = np.zeros(system.nx)
+        x[sl.start:sl.start + n] = q
+        x[sl.start + n:sl.stop] = chain.mass_matrix(q) @ rng.uniform(-0.5, 0.5, n)
+        for i, name in enumerate(system.state_names):
+            if name.startswith("actuator.p_e"):
+                x[i] = robot.motor.inductance[0] * rng.uniform(-5, 5)
+            elif name.startswith("actuator.p_m"):
+                x[i] = robot.motor_inertia[0] * rng.uniform(-300, 300)
+            elif name.startswith("actuator.z_i"):
+                x[i] = rng.uniform(-1e-3, 1e-3)
+            elif name.startswith("cables."):
+                x[i] = rng.uniform(-1, 1) * 300.0 / robot.cable_material.K1
+        xs[k] = x
+    us = rng.uniform(-24, 24, (count, system.nu))
+    return xs, us
+
+
+def _variant_checks(robot: Robot, samples: int):
+    for cable in robots.CABLE_MODELS:
+        for actuator in robots.ACTUATOR_MODELS:
+            for friction in (True, False):
+                try:
+                    sys_ = robots.build(robot, cable=cable, actuator=actuator,
+                                        friction=friction)
+                except ValueError:
+                    continue
+                xs, us = random_states(sys_, samples, seed=len(cable) + len(actuator))
+                name = f"{cable} / {actuator} / friction {'on' if friction else 'off'}"
+                yield VariantCheck(name, sys_.nx, power_balance_check(sys_, xs, us))

@@ -1,0 +1,144 @@
+"""Write the report: index.html, PNG figures and summary.json into a directory."""
+
+from __future__ import annotations
+
+import html
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..plotting.report_figures import plot_energy_audit, plot_modes, plot_step_response
+from .compute import ReportData
+
+
+def summary(data: ReportData) -> dict:
+    """The machine-readable summary (summary.json)."""
+    r = data.robot
+    step = data.step
+    return {
+        "robot": r.name,
+        "source": r.source,
+        "n_joints": r.n_joints,
+        "rest_pose_rad": data.rest_pose.tolist(),
+        "rest_cable_forces_N": {k: v.tolist() for k, v in data.rest_forces.items()},
+        "modes": [{"eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+                   "natural_frequency_rad_s": m.natural_frequency,
+                   "frequency_Hz": m.frequency_hz, "damping": m.damping,
+                   "dominant_states": list(m.dominant_states)}
+                  for m in data.modes.modes],
+        "step": {"joint": step.joint + 1, "voltage_V": step.voltage,
+                 "t_on_s": step.t_on, "t_off_s": step.t_off,
+                 "friction_law": step.friction_law,
+                 "final_joint_angles_rad": step.result.output("chain.q")[-1].tolist(),
+                 "peak_current_A": float(np.abs(step.result.output("actuator.current")).max()),
+                 "energy_audit_relative_error": step.audit.relative_error,
+                 "real_time_factor": step.result.real_time_factor},
+        "power_balance": [{"variant": v.variant, "states": v.states,
+                           "samples": v.check.samples,
+                           "max_relative_error": v.check.max_relative_error,
+                           "passed_1e-9": v.check.passed(1e-9)} for v in data.variants],
+        "timings_s": data.timings,
+    }
+
+
+def write_report(data: ReportData, out_dir: str | Path) -> Path:
+    """Write the report into ``out_dir`` (created; replaced only when complete).
+
+    Returns the path of ``index.html``.
+    """
+    out = Path(out_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out.parent))
+    try:
+        plot_step_response(data.step, tmp / "step_response.png")
+        plot_modes(data.modes, tmp / "modes.png")
+        plot_energy_audit(data.step.audit, tmp / "energy_audit.png")
+        (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
+        (tmp / "index.html").write_text(_html(data))
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out / "index.html"
+
+
+def _table(header, rows) -> str:
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>"
+                   for row in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _html(data: ReportData) -> str:
+    r = data.robot
+    s = data.step
+    esc = html.escape
+    params = _table(["section", "parameter", "value (SI)", "unit", "description"],
+                    [(p.section, p.name, p.value, p.unit, p.description)
+                     for p in data.parameters])
+    osc = data.modes.oscillatory_modes
+    modes = _table(["mode", "natural frequency [rad/s]", "[Hz]", "damping ratio",
+                    "dominant states"],
+                   [(i + 1, f"{m.natural_frequency:.4g}", f"{m.frequency_hz:.4g}",
+                     f"{m.damping:.3g}", ", ".join(m.dominant_states))
+                    for i, m in enumerate(osc)])
+    others = _table(["eigenvalue [1/s]", "dominant states"],
+                    [(f"{m.eigenvalue.real:.4g}", ", ".join(m.dominant_states))
+                     for m in data.modes.modes if not m.oscillatory])
+    pb = _table(["assembly variant", "states", "samples", "max relative error",
+                 "holds to 1e-9"],
+                [(v.variant, v.states, v.check.samples, f"{v.check.max_relative_error:.2e}",
+                  "yes" if v.check.passed(1e-9) else "NO") for v in data.variants])
+    q_rest = ", ".join(f"{v:.4f}" for v in data.rest_pose)
+    forces = ", ".join(f"{v:.1f}" for v in data.rest_forces["F1"])
+    law = ("Karnopp stick-slip form of 2.22 (exact 2.22 outside |omega_m| < 0.01 rad/s; "
+           "inside, the drive sticks up to the breakaway torques of 2.22). The exact sign "
+           "law makes the non-back-drivable drive chatter at rest and CVODES stops with "
+           "CV_TOO_MUCH_WORK." if s.friction_law == "karnopp" else
+           "the exact friction law of the parameter set")
+    return f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>cdhr report: {esc(r.name)}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;}}
+table{{border-collapse:collapse;font-size:0.85em;margin:1em 0;}}
+td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top;}}
+th{{background:#eee;}} img{{max-width:100%;}} code{{background:#f4f4f4;}}</style></head>
+<body>
+<h1>cdhr_design report: {esc(r.name)}</h1>
+<p>{esc(r.description)}. Source: {esc(r.source)}.</p>
+<h2>1. Parameters</h2>
+<p>Values in SI as loaded from the parameter set (key suffixes in the TOML give the
+table units). Notes of the set:</p><pre>{esc(r.notes.strip())}</pre>
+{params}
+<h2>2. Linearised modes at the rest pose</h2>
+<p>Rest pose under gravity (equilibrium of the full model 2.40, four-element cables,
+DC motors with their screw-nut drives holding): q = [{q_rest}] rad, cable tensions
+F1 = F2 = [{forces}] N (the preloads; the cable creep of the four-element model leaves no
+other equilibrium than the one where gravity needs no cable force). Linearised with the
+exact friction law: at rest the non-back-drivable screw holds each motor, so the
+oscillatory modes are the cable-link modes with the actuators locked.</p>
+{modes}
+<img src="modes.png" alt="modes">
+<details><summary>Non-oscillatory modes (electrical, motor, cable creep, slow drift)</summary>
+{others}</details>
+<h2>3. Open-loop voltage step</h2>
+<p>{s.voltage:g} V on actuator J{s.joint + 1} during [{s.t_on:g}, {s.t_off:g}] s from the
+rest pose; integrated with CVODES (BDF) at a 1 kHz zero-order hold. Screw-nut friction:
+{esc(law)} Simulated {s.result.t[-1]:g} s in {s.result.wall_time:.2f} s
+(real-time factor {s.result.real_time_factor:.1f}).</p>
+<img src="step_response.png" alt="step response">
+<h2>4. Power balance</h2>
+<p>Along the step run, stored energy change against supplied minus dissipated energy
+(integrated as quadratures with the states): maximum relative residual
+{s.audit.relative_error:.2e}.</p>
+<img src="energy_audit.png" alt="energy audit">
+<p>Pointwise check dH/dt = P_supplied - P_dissipated at random physical states and inputs,
+for every assembly variant of this robot (error relative to the largest power flowing):</p>
+{pb}
+<p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}</p>
+</body></html>
+"""

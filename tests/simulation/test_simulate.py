@@ -1,0 +1,115 @@
+"""Simulator: methods agree, sample-and-hold controller loop, energy audit, friction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cdhr_design.models import robots
+from cdhr_design.report.compute import rest_state
+from cdhr_design.simulation import METHODS, SimulationError, simulate
+from cdhr_design.simulation.energy import energy_audit
+
+
+@pytest.fixture(scope="module")
+def rig():
+    s = robots.build("two_link_rig", friction_law="tanh", friction_band=1.0)
+    return s, rest_state(s, [-math.pi / 2, 0.0])
+
+
+def _step(t):
+    return [24.0 if t >= 0.02 else 0.0, -12.0 if t >= 0.05 else 0.0]
+
+
+def test_all_methods_agree(rig):
+    s, x0 = rig
+    finals = {}
+    for m in METHODS:
+        r = simulate(s, 0.15, x0=x0, inputs=_step, method=m, rate=200, rtol=1e-9,
+                     atol=1e-12)
+        finals[m] = r.output("chain.q")[-1]
+    ref = finals["cvodes"]
+    moved = np.abs(ref - x0[s.component_states["chain"]][:2]).max()
+    assert moved > 1e-5
+    for m, q in finals.items():
+        np.testing.assert_allclose(q, ref, atol=1e-4 * moved, err_msg=m)
+
+
+class _CountingPD:
+    """Discrete PD on joint angles -> voltages, recording its call times."""
+
+    measurements = ("chain.q", "chain.qdot")
+
+    def __init__(self, kp, kd):
+        self.kp, self.kd, self.calls, self.returned = kp, kd, [], []
+
+    def reset(self):
+        self.calls, self.returned = [], []
+
+    def step(self, t, y, r):
+        self.calls.append(t)
+        q, qd = y[:2], y[2:]
+        u = np.clip(self.kp * (r - q) - self.kd * qd, -48, 48)
+        self.returned.append(u)
+        return u
+
+
+def test_controller_runs_at_the_sample_rate_with_hold(rig):
+    s, x0 = rig
+    pd = _CountingPD(kp=4000.0, kd=0.0)
+    q0 = x0[s.component_states["chain"]][:2]
+    target = q0 + np.array([0.004, -0.003])
+    r = simulate(s, 1.0, x0=x0, controller=pd, reference=lambda t: target, rate=200.0)
+    np.testing.assert_allclose(np.diff(pd.calls), 1 / 200.0, rtol=1e-9)
+    assert len(pd.calls) == 200
+    # the hold: the recorded input is what the controller returned at each sample
+    assert r.u.shape == (201, 2)
+    np.testing.assert_array_equal(r.u[:-1], np.array(pd.returned))
+    # and it acts: after 0.3 s the error has shrunk (a plain P loop through elastic cables
+    # is not a good controller -- the cascade of chapter 3 is -- so no more is asserted)
+    err0 = np.abs(target - q0)
+    err = np.abs(r.output("chain.q")[60] - target)
+    assert np.all(err < 0.7 * err0)
+
+
+def test_energy_audit_closes(rig):
+    s, x0 = rig
+    r = simulate(s, 0.3, x0=x0, inputs=_step, rate=500, rtol=1e-10, atol=1e-13)
+    audit = energy_audit(r)
+    assert audit.supplied[-1] > 0.1            # joules really flow
+    assert audit.relative_error < 1e-6
+
+
+def test_non_back_drivable_drive_holds_a_load():
+    """Arm stretched horizontally, motors unpowered: with the screw-nut friction (Karnopp
+    form of 2.22) gravity cannot turn the motors -- the drive sticks exactly; without the
+    friction the cable load back-drives them (slowly: J_m / N_t^2 is 1.7e6 kg at the nut)."""
+    held = robots.build("two_link_rig", friction_law="karnopp")
+    free = robots.build("two_link_rig", friction=False)
+    speed = {}
+    for tag, s in (("held", held), ("free", free)):
+        x0 = robots.state_at(s, q=[0.0, 0.0])
+        r = simulate(s, 1.0, x0=x0, rate=200, rtol=1e-8, atol=1e-11)
+        speed[tag] = np.abs(r.output("actuator.speed")).max()
+        assert np.abs(r.output("cables.dF")[-1, 0]) > 20.0     # the cables carry gravity
+    assert speed["held"] < 1e-9
+    assert speed["free"] > 0.1
+
+
+def test_bad_arguments_are_reported(rig):
+    s, x0 = rig
+    with pytest.raises(ValueError, match="method"):
+        simulate(s, 0.1, x0=x0, method="euler")
+    with pytest.raises(ValueError, match="x0 has"):
+        simulate(s, 0.1, x0=np.zeros(3))
+    with pytest.raises(ValueError, match="inputs has"):
+        simulate(s, 0.1, x0=x0, inputs=[1.0])
+
+
+def test_integrator_failure_is_a_simulation_error():
+    s = robots.build("two_link_rig")                 # exact sign: chatters at rest
+    x0 = robots.state_at(s, q=[0.0, 0.0])
+    with pytest.raises(SimulationError, match="cvodes"):
+        simulate(s, 1.0, x0=x0, rate=50, rtol=1e-8, atol=1e-12)
