@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from cdhr_design.models.multibody import Chain, _ldl_solve
+from cdhr_design.models.multibody import Chain, spd_solve
 
 N_BATCH = 10_000
 REPEATS = 7
@@ -142,7 +142,7 @@ def main() -> None:
     crba_ldl = ca.Function(
         "chain_crba_ldl",
         [q_s, qd_s, tau_s],
-        [_ldl_solve(chain.mass_matrix_fn(q_s), rhs)],
+        [spd_solve(chain.mass_matrix_fn(q_s), rhs)],
         ["q", "qd", "tau"],
         ["qdd"],
     )

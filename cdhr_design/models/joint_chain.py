@@ -19,7 +19,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from .multibody import Chain
+from .multibody import Chain, spd_solve
 from .ports import Component, Port, component
 
 
@@ -57,7 +57,7 @@ def chain_component(chain: Chain, jacobian: Callable, *, rotor_inertia=None,
     if rotor_inertia is not None:
         b = ca.diag(ca.DM(np.broadcast_to(np.asarray(rotor_inertia, float), (n,))))
         m = m + jl.T @ b @ jl
-    qdot = ca.solve(m, p)
+    qdot = spd_solve(m, p)          # symbolic LDL^T: M is symmetric positive definite
     w = ca.SX.sym("w", n)
     dtdq = chain.dTdq_fn(q, qdot)
     if rotor_inertia is not None:

@@ -367,7 +367,7 @@ def _aba_rows(joints: Sequence[_Joint], theta: Any, qd: Any, tau: Any, gravity: 
     return ca.vertcat(*qdd)
 
 
-def _ldl_solve(mat: Any, rhs: Any) -> Any:
+def spd_solve(mat: Any, rhs: Any) -> Any:
     """Solve ``mat x = rhs`` for a symmetric positive-definite SX ``mat`` by LDL^T (no pivoting)."""
     n = mat.shape[0]
     lo = [[None] * n for _ in range(n)]
@@ -727,7 +727,7 @@ class Chain:
         if identity_map:
             qdd_expr = _aba_rows(joints, theta, qd, tau, g_a)
         else:
-            qdd_expr = _ldl_solve(m_q, tau - cqd - g_expr)
+            qdd_expr = spd_solve(m_q, tau - cqd - g_expr)
         aba_fn = ca.Function("chain_aba", [q, qd, tau], [qdd_expr], ["q", "qd", "tau"], ["qdd"])
 
         # dT/dq at fixed qd by reverse-mode AD of T = 1/2 qd^T M(q) qd. Measured cheaper than the

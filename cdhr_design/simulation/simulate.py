@@ -117,7 +117,7 @@ def _input_function(inputs, nu: int) -> Callable[[float], np.ndarray]:
 def simulate(system: System, t_final: float, *, x0=None, inputs=None,
              controller: Controller | None = None, reference=None, rate: float = 200.0,
              method: str = "cvodes", rtol: float = 1e-8, atol: float = 1e-10,
-             outputs: Sequence[str] | None = None,
+             outputs: Sequence[str] | None = None, compile_c: bool = False,
              progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Simulate ``system`` from ``x0`` for ``t_final`` seconds.
 
@@ -144,6 +144,11 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
         Integrator tolerances.
     outputs : sequence of str, optional
         Outputs to record (default: all signals of the system).
+    compile_c : bool
+        Generate and compile C code for the integrator (CasADi JIT through the system's
+        C compiler): about 3 s of compilation per distinct segment length of constant
+        input (cached for repeated runs), two to three times faster integration (CasADi
+        integrators only).
     progress : callable, optional
         Called with the fraction done (0..1) about every 5 %.
 
@@ -174,7 +179,7 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     if controller is not None:
         controller.reset()
         meas = _measurement_function(system, controller.measurements)
-    step = _stepper(system, dt, method, rtol, atol)
+    step = _stepper(system, dt, method, rtol, atol, compile_c)
     xs = np.zeros((steps + 1, system.nx))
     us = np.zeros((steps + 1, max(system.nu, 0)))
     qs = np.zeros((steps, 2))
@@ -183,7 +188,8 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     open_loop = controller is None and method in ("cvodes", "idas")
     if open_loop:
         us[:-1] = np.array([ufun(tk) for tk in t[:-1]]).reshape(steps, system.nu)
-        xs[1:], qs[:] = _run_open_loop(system, dt, method, rtol, atol, x, us[:-1], steps)
+        xs[1:], qs[:] = _run_open_loop(system, dt, method, rtol, atol, x, us[:-1], steps,
+                                       compile_c)
     else:
         next_report = 0.05
         for k in range(steps):
@@ -236,21 +242,62 @@ def _measurement_function(system: System, names: Sequence[str]):
     return lambda x, u: np.asarray(fun(x, u)).ravel()
 
 
-def _integrator(system: System, dt: float, method: str, rtol: float, atol: float):
+_CACHE: dict[tuple, tuple[System, ca.Function]] = {}
+
+
+def _integrator(system: System, dt: float, method: str, rtol: float, atol: float,
+                steps: int = 1, compile_c: bool = False):
+    """CasADi integrator over ``steps`` samples of length dt with the input as parameter;
+    supplied and dissipated power are integrated as quadratures.
+
+    Integrators are cached per system and settings, so repeated runs (and, with
+    ``compile_c``, the C compilation) reuse them.
+    """
+    key = (id(system), dt, method, rtol, atol, steps, compile_c)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is system:
+        return hit[1]
     dae = {"x": system.x, "p": system.u, "ode": system.xdot,
            "quad": ca.vertcat(system.supplied, system.dissipation)}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
-    return ca.integrator("F", method, dae, 0.0, dt, opts)
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 50000}
+    if compile_c:
+        opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"]})
+    tout = dt * np.arange(1, steps + 1) if steps > 1 else dt
+    fun = ca.integrator("F", method, dae, 0.0, tout, opts)
+    if len(_CACHE) > 256:
+        _CACHE.clear()
+    _CACHE[key] = (system, fun)
+    return fun
 
 
-def _run_open_loop(system, dt, method, rtol, atol, x0, us, steps) -> np.ndarray:
-    F = _integrator(system, dt, method, rtol, atol)
-    acc = F.mapaccum("sim", steps)
-    try:
-        out = acc(x0=x0, p=us.T)
-    except RuntimeError as exc:
-        raise SimulationError(f"{method} failed: {_last_line(exc)}") from None
-    return np.asarray(out["xf"]).T, np.asarray(out["qf"]).T
+def _segments(us: np.ndarray) -> list[tuple[int, int]]:
+    """Runs of identical consecutive input rows: (start, length)."""
+    out, start = [], 0
+    for k in range(1, len(us) + 1):
+        if k == len(us) or not np.array_equal(us[k], us[start]):
+            out.append((start, k - start))
+            start = k
+    return out
+
+
+def _run_open_loop(system, dt, method, rtol, atol, x0, us, steps, compile_c=False):
+    """Integrate piecewise-constant inputs without restarting inside constant runs."""
+    xs = np.zeros((steps, system.nx))
+    qs = np.zeros((steps, 2))
+    x = x0
+    for start, length in _segments(us):
+        integ = _integrator(system, dt, method, rtol, atol, length, compile_c)
+        try:
+            out = integ(x0=x, p=us[start])
+        except RuntimeError as exc:
+            raise SimulationError(f"{method} failed in [{start * dt:.4g}, "
+                                  f"{(start + length) * dt:.4g}] s: {_last_line(exc)}") from None
+        xf = np.asarray(out["xf"]).reshape(system.nx, length)
+        qf = np.asarray(out["qf"]).reshape(2, length)
+        xs[start:start + length] = xf.T
+        qs[start:start + length] = np.diff(np.hstack([np.zeros((2, 1)), qf]), axis=1).T
+        x = xf[:, -1]
+    return xs, qs
 
 
 def _last_line(exc: Exception) -> str:
@@ -261,9 +308,10 @@ def _last_line(exc: Exception) -> str:
     return (lines[-1] if lines else repr(exc))[:240]
 
 
-def _stepper(system: System, dt: float, method: str, rtol: float, atol: float):
+def _stepper(system: System, dt: float, method: str, rtol: float, atol: float,
+             compile_c: bool = False):
     if method in ("cvodes", "idas"):
-        F = _integrator(system, dt, method, rtol, atol)
+        F = _integrator(system, dt, method, rtol, atol, 1, compile_c)
 
         def step(x, u):
             out = F(x0=x, p=u)

@@ -551,3 +551,19 @@ def test_bad_input_raises(key: str, value, pattern: str) -> None:
     args[key] = value
     with pytest.raises(ValueError, match=pattern):
         Chain.from_dh(**args)
+
+
+# ---------------------------------------------------------------------------------------------
+# the built-in parameter sets, as loaded from their TOML files
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["planar6_ansaldo", "spatial5_concept", "two_link_rig",
+                                  "gear_joint_bench"])
+def test_builtin_parameter_sets_against_pinocchio(name: str) -> None:
+    from cdhr_design.models.robots import chain_of
+    from cdhr_design.params import load_robot
+
+    chain = chain_of(load_robot(name))
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, qd, qdd, tau = _random_state(rng, chain.n_q)
+        _compare_with_pinocchio(chain, q, qd, qdd, tau)
