@@ -34,22 +34,16 @@ import numpy as np
 import pinocchio as pin
 
 from cdhr_design.models.multibody import Chain, spd_solve
+from cdhr_design.models.robots import chain_of
+from cdhr_design.params import load_robot
 
 N_BATCH = 10_000
 REPEATS = 7
 
 
 def _planar_prototype() -> Chain:
-    """Planar prototype chain (modified DH), the same data as the test case."""
-    dh = [(0.0, np.pi / 2, 0.0, 0.0)] + [(0.5, 0.0, 0.0, 0.0)] * 5
-    mass = [2.16, 2.16, 1.55, 1.55, 1.3, 1.3]
-    com_x = [0.197, 0.197, 0.170, 0.170, 0.136, 0.136]
-    izz = [0.067, 0.067, 0.043, 0.043, 0.030, 0.030]
-    com = [(c, 0.0, 0.0) for c in com_x]
-    inertia = [np.diag([0.1 * z, z, z]) for z in izz]
-    tool = np.eye(4)
-    tool[0, 3] = 0.5
-    return Chain.from_dh(dh, "modified", mass, com, inertia, (0.0, 0.0, -9.81), tool=tool)
+    """The chain of the built-in planar6_ansaldo parameter set (modified DH)."""
+    return chain_of(load_robot("planar6_ansaldo"))
 
 
 def _pinocchio_model(chain: Chain) -> pin.Model:
