@@ -20,19 +20,20 @@ def plot_step_response(step, path=None):
     r = step.result
     j = step.joint
     fig, ax = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
-    q = r.output("chain.q")
+    q = r.outputs["chain.q"]
     q = q - q[0]
     ax[0, 0].plot(r.t, 1e3 * q)
     ax[0, 0].set_ylabel("joint angle - rest [mrad]")
     ax[0, 0].legend([f"J{i + 1}" for i in range(q.shape[1])], fontsize=7, ncol=3)
-    df = r.output("cables.dF")
+    df = r.outputs["cables.dF"]
     ax[0, 1].plot(r.t, df)
     ax[0, 1].set_ylabel("cable force difference dF [N]")
-    ax[1, 0].plot(r.t, r.output("actuator.current")[:, j], label="current [A]")
-    ax[1, 0].plot(r.t, r.output("actuator.voltage")[:, j] / 10, "--", label="voltage / 10 [V]")
+    ax[1, 0].plot(r.t, r.outputs["actuator.current"][:, j], label="current [A]")
+    ax[1, 0].plot(r.t, r.outputs["actuator.voltage"][:, j] / 10, "--",
+                  label="voltage / 10 [V]")
     ax[1, 0].set_ylabel(f"actuator J{j + 1}")
     ax[1, 0].legend(fontsize=8)
-    ax[1, 1].plot(r.t, r.output("actuator.speed")[:, j])
+    ax[1, 1].plot(r.t, r.outputs["actuator.speed"][:, j])
     ax[1, 1].set_ylabel(f"motor speed J{j + 1} [rad/s]")
     for a in ax[1]:
         a.set_xlabel("time [s]")

@@ -116,8 +116,20 @@ def default_rest_guess(robot: Robot) -> np.ndarray:
 
 def rest_state(system: System, q_guess) -> np.ndarray:
     """The preloaded rest pose under gravity: chain and cable states in equilibrium with
-    the actuators at rest (zero current and speed)."""
-    x0 = robots.state_at(system, q=q_guess)
+    the actuators at rest (zero current and speed).
+
+    The cable creep (c_2) leaves no equilibrium in which the cables carry a steady load,
+    so the rest pose is where gravity needs no joint torque; the stable one is found by
+    minimising the potential energy from ``q_guess`` (BFGS with the gravity torque as
+    gradient), then the full state is refined by Newton's method on f(x) = 0.
+    """
+    from scipy.optimize import minimize
+
+    chain = system.meta["chain"]
+    res = minimize(lambda q: float(chain.potential_fn(q)), np.asarray(q_guess, float),
+                   jac=chain.gravity_torque, method="BFGS", options={"gtol": 1e-10})
+    q = np.arctan2(np.sin(res.x), np.cos(res.x))
+    x0 = robots.state_at(system, q=q)
     free = [n for n in system.state_names if n.startswith(("chain.", "cables."))]
     return system.equilibrium(x0, None, free=free)
 

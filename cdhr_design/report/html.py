@@ -32,7 +32,7 @@ def summary(data: ReportData) -> dict:
         "step": {"joint": step.joint + 1, "voltage_V": step.voltage,
                  "t_on_s": step.t_on, "t_off_s": step.t_off,
                  "friction_law": step.friction_law,
-                 "final_joint_angles_rad": step.result.output("chain.q")[-1].tolist(),
+                 "final_joint_angles_rad": step.result.outputs["chain.q"][-1].tolist(),
                  "peak_current_A": float(np.abs(step.result.output("actuator.current")).max()),
                  "energy_audit_relative_error": step.audit.relative_error,
                  "real_time_factor": step.result.real_time_factor},

@@ -55,14 +55,15 @@ def test_bad_parameter_file_exits_with_one_line(tmp_path, case):
         assert not (tmp_path / "r").exists()        # nothing half-written
 
 
-def test_report_fast_writes_everything(tmp_path, capsys):
+@pytest.mark.parametrize("robot, n_modes", [("two_link_rig", 2), ("gear_joint_bench", 2)])
+def test_report_fast_writes_everything(tmp_path, capsys, robot, n_modes):
     out = tmp_path / "rep"
-    assert main(["report", "--robot", "two_link_rig", "--out", str(out), "--fast"]) == 0
+    assert main(["report", "--robot", robot, "--out", str(out), "--fast"]) == 0
     for f in ("index.html", "summary.json", "step_response.png", "modes.png",
               "energy_audit.png"):
         assert (out / f).stat().st_size > 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["robot"] == "two_link_rig"
+    assert summary["robot"] == robot
     assert all(v["passed_1e-9"] for v in summary["power_balance"])
     assert summary["step"]["energy_audit_relative_error"] < 1e-5
-    assert len([m for m in summary["modes"] if abs(m["eigenvalue"][1]) > 0]) == 2
+    assert len([m for m in summary["modes"] if abs(m["eigenvalue"][1]) > 0]) == n_modes

@@ -113,3 +113,23 @@ def test_integrator_failure_is_a_simulation_error():
     x0 = robots.state_at(s, q=[0.0, 0.0])
     with pytest.raises(SimulationError, match="cvodes"):
         simulate(s, 1.0, x0=x0, rate=50, rtol=1e-8, atol=1e-12)
+
+
+def test_result_plot_forwards_to_plotting(rig, tmp_path):
+    s, x0 = rig
+    r = simulate(s, 0.05, x0=x0, inputs=_step)
+    fig = r.plot(["chain.q", "cables.dF"], path=tmp_path / "f.png")
+    assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 0
+    with pytest.raises(KeyError, match="not recorded"):
+        r.output("nope")
+
+
+def test_equilibrium_failure_names_the_state():
+    from cdhr_design.models.system import EquilibriumError
+    s = robots.build("two_link_rig", friction=False)
+    # with the momenta held at p = (1, 0), dq_0/dt = (M^-1 p)_0 > 0 for every q (M^-1 is
+    # positive definite): solving for q_0 alone has no solution
+    x0 = robots.state_at(s, q=[0.0, 0.0])
+    x0[s.state_index("chain.p[0]")] = 1.0
+    with pytest.raises(EquilibriumError, match=r"largest in d/dt chain.q\[0\]"):
+        s.equilibrium(x0, None, free=["chain.q[0]"])
