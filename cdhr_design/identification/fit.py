@@ -1,0 +1,229 @@
+"""Weighted nonlinear least squares on CasADi model functions, and the FitResult.
+
+The model is a CasADi Function ``(x, p) -> y`` (the same equations the simulator runs),
+mapped over the data; its exact Jacobian in p drives scipy's ``least_squares``
+(trust-region reflective). For these small problems (2 to 4 parameters, up to 10^5
+points) that is about ten times faster than building an IPOPT NLP, which spends its time
+in set-up (measured: 4 ms against 45 ms for the harmonic-drive fit), and the covariance
+comes from the same Jacobian.
+
+Uncertainty: covariance ``s^2 (J^T W J)^{-1}`` with ``s^2`` the weighted residual variance
+(the weights fix the relative accuracy of the points, the scatter fixes the level), and
+95 % intervals ``value +- t_{0.975, n-p} std``, as in Matlab's curve fitting toolbox used
+for Tables 5.2 and 5.3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy import optimize, stats
+
+
+class IdentificationError(ValueError):
+    """A fit failed or the data do not determine the parameters (names them)."""
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """Identified parameters with their uncertainty, residuals and the data used.
+
+    Attributes
+    ----------
+    title : what was identified (with the equation number)
+    names : parameter symbols as in the spec (``alpha``, ``cable1.a1``, ...)
+    units : SI unit of each parameter
+    values, std : estimates and standard errors (SI)
+    ci95 : (p, 2) 95 % confidence intervals
+    covariance, correlation : (p, p)
+    residuals : weighted residuals at the optimum
+    rss : weighted residual sum of squares; dof : degrees of freedom
+    r_squared : coefficient of determination of the unweighted fit
+    data : what the fit used and what ``plot()`` needs (arrays by name)
+    status : the solver's message; sources : the log files
+    """
+
+    title: str
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    values: np.ndarray
+    std: np.ndarray
+    ci95: np.ndarray
+    covariance: np.ndarray
+    correlation: np.ndarray
+    residuals: np.ndarray
+    rss: float
+    dof: int
+    r_squared: float
+    data: dict = field(default_factory=dict)
+    status: str = ""
+    sources: tuple[str, ...] = ()
+    kind: str = ""
+    display: dict = field(default_factory=dict)
+
+    def value(self, name: str) -> float:
+        """Estimate of parameter ``name`` (SI)."""
+        return float(self.values[self.names.index(name)])
+
+    def interval(self, name: str) -> tuple[float, float]:
+        """95 % confidence interval of ``name`` (SI)."""
+        lo, hi = self.ci95[self.names.index(name)]
+        return float(lo), float(hi)
+
+    def to_json(self) -> dict:
+        """``{"parameters": {name: {value, std, ci95, unit}}, ...}`` in SI."""
+        return {
+            "title": self.title,
+            "parameters": {n: {"value": float(v), "std": float(s), "ci95": [float(a),
+                                                                             float(b)],
+                               "unit": u}
+                           for n, v, s, (a, b), u in zip(self.names, self.values, self.std,
+                                                          self.ci95, self.units, strict=True)},
+            "rss": self.rss, "dof": self.dof, "r_squared": self.r_squared,
+            "correlation": self.correlation.tolist(), "status": self.status,
+            "sources": list(self.sources),
+        }
+
+    def table(self) -> str:
+        """The printed table (columns of the corresponding dissertation table)."""
+        from .tables import format_table
+
+        return format_table(self)
+
+    def plot(self, path=None):
+        """Data, fit, 95 % confidence band and residuals (see :mod:`cdhr_design.plotting`)."""
+        from ..plotting.identification import plot_fit
+
+        return plot_fit(self, path=path)
+
+
+def weighted_least_squares(model: ca.Function, x: np.ndarray, y: np.ndarray,
+                           p0: Sequence[float], names: Sequence[str], *,
+                           sigma: np.ndarray | None = None, scale: Sequence[float] | None = None,
+                           bounds: tuple | None = None, what: str = "fit",
+                           correlated: bool = False) -> dict:
+    """Minimise sum(((y - model(x, p)) / sigma)^2) over p.
+
+    Parameters
+    ----------
+    model : CasADi Function (x_i, p) -> y_i for one data point (x_i may be a vector)
+    x : (N,) or (N, k) inputs; y : (N,) measurements; sigma : (N,) standard deviations
+    p0 : start values; names : parameter names (for error messages)
+    scale : typical magnitude of each parameter (the solver works in p / scale)
+    correlated : the residuals are time-correlated (filtered data): inflate the
+        covariance by their integrated autocorrelation time
+
+    Returns
+    -------
+    dict with ``p``, ``cov``, ``std``, ``ci95``, ``residuals``, ``rss``, ``dof``, ``status``,
+    ``jacobian``.
+
+    Raises
+    ------
+    IdentificationError
+        If the solver fails, or the Jacobian is (numerically) rank deficient, naming the
+        parameters the data cannot separate.
+    """
+    x = np.asarray(x, dtype=float)
+    xm = x.reshape(len(x), -1).T
+    y = np.asarray(y, dtype=float).ravel()
+    n, npar = y.size, len(p0)
+    w = np.ones(n) if sigma is None else 1.0 / np.asarray(sigma, dtype=float)
+    if n <= npar:
+        raise IdentificationError(f"{what}: {n} data points for {npar} parameters")
+    s = np.ones(npar) if scale is None else np.asarray(scale, dtype=float)
+    p_sym = ca.MX.sym("p", npar)
+    x_sym = ca.MX.sym("x", xm.shape[0])
+    yi = model(x_sym, p_sym)
+    jac = ca.Function("model_jac", [x_sym, p_sym], [yi, ca.jacobian(yi, p_sym)])
+    mapped = jac.map(n)
+
+    def evaluate(z):
+        yv, jv = mapped(xm, z * s)
+        return np.asarray(yv).ravel(), np.asarray(jv).reshape(npar, n, order="F").T
+
+    def fun(z):
+        return w * (y - evaluate(z)[0])
+
+    def jacobian(z):
+        return -(w[:, None] * evaluate(z)[1]) * s[None, :]
+
+    lb, ub = (-np.inf, np.inf) if bounds is None else bounds
+    try:
+        sol = optimize.least_squares(fun, np.asarray(p0, float) / s, jac=jacobian,
+                                     bounds=(np.asarray(lb) / s, np.asarray(ub) / s),
+                                     method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12,
+                                     gtol=1e-12, max_nfev=2000)
+    except ValueError as exc:
+        raise IdentificationError(f"{what}: solver failed: {exc}") from None
+    if sol.status <= 0:
+        raise IdentificationError(f"{what}: solver failed (status {sol.status}): "
+                                  f"{sol.message}")
+    p = sol.x * s
+    j = -jacobian(sol.x) / s[None, :]          # d(weighted model)/dp, physical units
+    _check_identifiable(j, p, names, what)
+    r = fun(sol.x)
+    dof = n - npar
+    rss = float(r @ r)
+    cov = np.linalg.inv(j.T @ j) * rss / dof
+    inflation = correlation_inflation(r) if correlated else 1.0
+    cov = cov * inflation
+    std = np.sqrt(np.diag(cov))
+    t = stats.t.ppf(0.975, dof)
+    return {"p": p, "cov": cov, "std": std, "ci95": np.column_stack([p - t * std,
+                                                                     p + t * std]),
+            "residuals": r, "rss": rss, "dof": dof, "status": sol.message, "jacobian": j,
+            "inflation": inflation}
+
+
+def correlation_inflation(residuals: np.ndarray, max_lag: int | None = None) -> float:
+    """Integrated autocorrelation time of time-ordered residuals (>= 1).
+
+    Filtered or otherwise correlated residuals carry fewer independent samples than
+    their count; the least-squares covariance is multiplied by this factor
+    1 + 2 sum_k rho_k (summed up to the first non-positive autocorrelation), the
+    effective-sample-size correction used for correlated data.
+    """
+    r = np.asarray(residuals, dtype=float) - np.mean(residuals)
+    n = r.size
+    if n < 4:
+        return 1.0
+    max_lag = min(n // 4, 20000) if max_lag is None else max_lag
+    spec = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(spec * np.conj(spec))[: max_lag + 1]
+    acf /= acf[0]
+    stop = np.flatnonzero(acf[1:] <= 0)
+    k = stop[0] + 1 if stop.size else len(acf)
+    return float(max(1.0, 1.0 + 2.0 * acf[1:k].sum()))
+
+
+def _check_identifiable(j: np.ndarray, p: np.ndarray, names: Sequence[str], what: str):
+    """Refuse a rank-deficient problem, naming the parameters in the null direction."""
+    mag = np.where(np.abs(p) > 0, np.abs(p), 1.0)
+    js = j * mag[None, :]
+    sv, vt = np.linalg.svd(js, full_matrices=False)[1:]
+    if sv[-1] <= 1e-9 * sv[0]:
+        null = np.abs(vt[-1])
+        bad = [names[i] for i in np.argsort(null)[::-1] if null[i] > 0.2]
+        raise IdentificationError(f"{what}: covariance singular -- the data do not "
+                                  f"determine {', '.join(bad)} (condition number "
+                                  f"{sv[0] / max(sv[-1], 1e-300):.2g})")
+
+
+def result_from(title: str, kind: str, names, units, sol: dict, y: np.ndarray,
+                y_model: np.ndarray, data: dict, sources, display=None) -> FitResult:
+    """Assemble a :class:`FitResult` from a :func:`weighted_least_squares` solution."""
+    cov = sol["cov"]
+    d = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(d, d)
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(np.sum((y - y_model) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
+    return FitResult(title=title, names=tuple(names), units=tuple(units), values=sol["p"],
+                     std=sol["std"], ci95=sol["ci95"], covariance=cov, correlation=corr,
+                     residuals=sol["residuals"], rss=sol["rss"], dof=sol["dof"],
+                     r_squared=r2, data=data, status=sol["status"],
+                     sources=tuple(str(s) for s in sources), kind=kind,
+                     display=display or {})

@@ -1,0 +1,98 @@
+"""Figures of identification fits: data, fit, 95 % confidence band, residuals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def plot_fit(result, path=None):
+    """Draw a FitResult (the layout depends on what was identified)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if result.kind == "harmonic":
+        fig = _harmonic(plt, result)
+    elif result.kind == "bushing":
+        fig = _bushing(plt, result)
+    else:
+        fig = _cable(plt, result)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def _harmonic(plt, result):
+    from ..identification.harmonic import band
+
+    d = result.data
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 1]})
+    w = np.linspace(d["speed"].min(), d["speed"].max(), 400)
+    y, half = band(result, w)
+    ax[0].errorbar(d["speed"], 1e3 * d["torque"], yerr=1e3 * d["torque_std"], fmt="o",
+                   ms=4, capsize=2, label="plateau mean +- std")
+    ax[0].plot(w, 1e3 * y, label="fit c_m w + alpha atan(beta w)")
+    ax[0].fill_between(w, 1e3 * (y - half), 1e3 * (y + half), alpha=0.3,
+                       label="95 % confidence band")
+    ax[0].set_ylabel("motor torque [mN m]")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(d["speed"], result.residuals, "o", ms=4)
+    ax[1].axhline(0, color="k", lw=0.8)
+    ax[1].set_ylabel("weighted residual")
+    ax[1].set_xlabel("motor speed [rad/s]")
+    a, b = result.value("alpha"), result.value("beta")
+    ax[0].set_title(f"Harmonic-drive friction (cf. Fig. 5.6): alpha = {1e3 * a:.2f} mN m, "
+                    f"beta = {1e3 * b:.2f}e-3 s/rad")
+    for x in ax:
+        x.grid(True, alpha=0.3)
+    return fig
+
+
+def _bushing(plt, result):
+    d = result.data
+    fig, ax = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 1]})
+    for k, cable in enumerate((1, 2)):
+        c = d[f"cable{cable}"]
+        order = np.argsort(c["q"])
+        for sign, colour in ((1, "tab:blue"), (-1, "tab:red")):
+            m = c["direction"][order] == sign
+            qs = c["q"][order][m]
+            ax[0, k].plot(qs, c["force"][order][m], ".", ms=2, color=colour, alpha=0.4,
+                          label=f"data, {'v > 0' if sign > 0 else 'v < 0'}")
+            ax[0, k].plot(qs, c["fitted"][order][m], "-", color=colour, lw=1.5)
+            lo, hi = c["band"]
+            ax[0, k].fill_between(qs, lo[order][m], hi[order][m], color=colour, alpha=0.2)
+            ax[1, k].plot(qs, (c["force"] - c["fitted"])[order][m], ".", ms=2, color=colour)
+        ax[0, k].set_title(f"cable {cable} (cf. Fig. 5.7)")
+        ax[0, k].set_ylabel("force - mean [N]")
+        ax[1, k].set_ylabel("residual [N]")
+        ax[1, k].set_xlabel("joint angle [rad]")
+        ax[0, k].legend(fontsize=8)
+    for x in ax.ravel():
+        x.grid(True, alpha=0.3)
+    return fig
+
+
+def _cable(plt, result):
+    d = result.data
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    for s in d["stiffness_runs"]:
+        ax[0].plot(s["strain"], s["force"], ".", ms=2, alpha=0.5)
+        ax[0].plot(s["strain"], s["fitted"], "k-", lw=1)
+    ax[0].set_xlabel("strain [-]")
+    ax[0].set_ylabel("force [N]")
+    ax[0].set_title("step 1: K1 by linear regression")
+    for s in d["relaxation_runs"]:
+        ax[1].plot(s["t"], s["force"], ".", ms=2, alpha=0.5)
+        ax[1].plot(s["t"], s["fitted"], "k-", lw=1)
+    ax[1].set_xlabel("time [s]")
+    ax[1].set_ylabel("force [N]")
+    ax[1].set_title("step 2: c2, K3, c3 from the free response")
+    for x in ax:
+        x.grid(True, alpha=0.3)
+    return fig
