@@ -9,6 +9,8 @@ from dataclasses import fields
 import numpy as np
 
 from . import params
+from .identification.fit import IdentificationError
+from .identification.logs import LogError
 from .models.system import EquilibriumError
 from .params import ParameterError
 from .simulation import SimulationError
@@ -73,6 +75,74 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_simulate_bench(args) -> int:
+    import json
+    from pathlib import Path
+
+    from .identification import bench
+    from .identification.logs import write_log
+
+    out = Path(args.out)
+    k = args.noise
+    if args.kind == "harmonic":
+        logs = [bench.harmonic_bench(args.robot, seed=args.seed, speed_noise=0.2 * k,
+                                     torque_noise=3e-3 * k)]
+    elif args.kind == "bushing":
+        logs = [bench.bushing_bench(args.robot, seed=args.seed, force_noise=2.0 * k)]
+    else:
+        logs = bench.cable_bench(seed=args.seed, force_noise=1.0 * k,
+                                 elongation_noise=1e-6 * k)
+    paths = [out] if len(logs) == 1 else [out.with_name(f"{out.stem}_{i + 1}{out.suffix}")
+                                          for i in range(len(logs))]
+    for log, path in zip(logs, paths, strict=True):
+        write_log(path, log.columns)
+        truth = path.with_suffix(".truth.json")
+        truth.write_text(json.dumps({"kind": log.kind, "rate_Hz": log.rate,
+                                     "truth": log.truth}, indent=2))
+        extra = f" (sample length {log.truth['length']:g} m)" if "length" in log.truth else ""
+        print(f"wrote {path}: {len(log.columns['time_s'])} rows at {log.rate:g} Hz{extra}; "
+              f"true parameters in {truth}")
+    return 0
+
+
+def _cmd_identify(args) -> int:
+    import json
+    from pathlib import Path
+
+    from .identification import bushing, cable, harmonic
+    from .identification.logs import parse_mapping, read_log
+
+    mapping = parse_mapping(args.column)
+    columns = {"harmonic": harmonic.COLUMNS, "bushing": bushing.COLUMNS,
+               "cable": cable.COLUMNS}[args.kind]
+    logs = [read_log(p, columns, mapping=mapping) for p in args.logs]
+    if args.kind == "harmonic":
+        robot = params.load_robot(args.robot)
+        result = harmonic.identify_harmonic(logs, damping=float(robot.motor.damping[0]))
+    elif args.kind == "bushing":
+        result = bushing.identify_bushing(logs)
+    else:
+        if not args.length:
+            raise ParameterError("identify cable: give the sample length(s) with "
+                                 "--length L [L ...] (m)")
+        result = cable.identify_cable(logs, args.length)
+    print(result.table())
+    # everything computed: now write what was asked
+    if args.out:
+        base = args.robot if args.kind != "cable" else "zylon_pbo"
+        params.dump(result.to_params(base), args.out)
+        print(f"wrote {args.out}")
+    if args.json:
+        tmp = Path(args.json + ".tmp")
+        tmp.write_text(json.dumps(result.to_json(), indent=2))
+        tmp.replace(args.json)
+        print(f"wrote {args.json}")
+    if args.plot:
+        result.plot(args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cdhr``."""
     p = argparse.ArgumentParser(prog="cdhr", description="Design toolkit for cable-driven "
@@ -87,6 +157,26 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", default="report", help="output directory (default ./report)")
     pr.add_argument("--fast", action="store_true", help="shorter run (for tests)")
     pr.set_defaults(func=_cmd_report)
+    ps = sub.add_parser("simulate-bench", help="simulated test-bench log with known truth")
+    ps.add_argument("kind", choices=["cable", "harmonic", "bushing"])
+    ps.add_argument("--out", required=True, help="CSV file (cable: <stem>_k.csv per test)")
+    ps.add_argument("--noise", type=float, default=1.0, help="noise scale (1 = default)")
+    ps.add_argument("--seed", type=int, default=0)
+    ps.add_argument("--robot", default="gear_joint_bench", help="bench parameter set")
+    ps.set_defaults(func=_cmd_simulate_bench)
+    pi = sub.add_parser("identify", help="identify parameters from CSV logs")
+    pi.add_argument("kind", choices=["cable", "harmonic", "bushing"])
+    pi.add_argument("logs", nargs="+", help="CSV logs")
+    pi.add_argument("--out", help="write the identified parameter set (TOML)")
+    pi.add_argument("--plot", help="write the fit figure (PNG)")
+    pi.add_argument("--json", help="write the fit as JSON")
+    pi.add_argument("--column", action="append", metavar="NAME=HEADER",
+                    help="map a column name to the log's header (repeatable)")
+    pi.add_argument("--length", type=float, nargs="+", help="cable sample length(s) [m]")
+    pi.add_argument("--robot", default="gear_joint_bench",
+                    help="parameter set the identified values go into (and the motor "
+                         "damping for the harmonic fit)")
+    pi.set_defaults(func=_cmd_identify)
     return p
 
 
@@ -98,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 2
-    except (SimulationError, EquilibriumError) as exc:
+    except (SimulationError, EquilibriumError, IdentificationError, LogError) as exc:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 1
 

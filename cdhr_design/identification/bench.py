@@ -171,3 +171,57 @@ def bushing_bench(robot: Robot | str = "gear_joint_bench", *, setpoints=(0.9, -0
     return BenchLog("bushing", {n: cols[n] for n in ("time_s", "force1_N", "force2_N",
                                                     "angle_rad", "velocity_m_s")},
                     truth, rate)
+
+
+def cable_bench(*, lengths=(1.27, 1.27, 1.27, 1.65, 1.65, 1.65), material="zylon_pbo",
+                scatter: bool = True, force_max: float = 950.0, ramp_time: float = 2.0,
+                hold: float = 120.0, rate: float = 100.0, force_noise: float = 1.0,
+                elongation_noise: float = 1e-6, seed: int = 0) -> list[BenchLog]:
+    """Tensile tests of cable samples (appendix A.1): ramp to ``force_max`` in
+    ``ramp_time`` at constant velocity, then hold the length for ``hold`` seconds.
+
+    Each experiment runs the single-cable four-element model (2.23, the
+    ``four_element_per_cable`` component) between a moving and a fixed end. With
+    ``scatter`` each experiment's cable has its own parameters, drawn around the Table
+    A.2 values with the table's relative uncertainty e% as standard deviation (samples
+    differ; that spread is what Table A.2's uncertainty describes). Logged at ``rate``:
+    elongation (noise ``elongation_noise`` [m]) and force (noise ``force_noise`` [N],
+    plus a constant sensor offset up to +-5 N). The truth of every log is the Table A.2
+    value (the population the samples are drawn from); ``BenchLog.truth`` also holds the
+    experiment's own draw under ``sample.*``.
+    """
+    from ..models import cable as cab
+    from ..models.sources import flow_source
+
+    mat = load_robot("planar6_ansaldo").cable_material if material == "zylon_pbo" else \
+        material
+    table = {"K1": (mat.K1, mat.K1_uncertainty), "c2": (mat.c2, mat.c2_uncertainty),
+             "K3": (mat.K3, mat.K3_uncertainty), "c3": (mat.c3, mat.c3_uncertainty)}
+    rng = np.random.default_rng(seed)
+    out = []
+    for length in lengths:
+        draw = {k: v * (1 + (rng.normal() * u / v if scatter else 0.0))
+                for k, (v, u) in table.items()}
+        pair = cab.cable_pair(1, length=length, preload=0.0, kind="four_element_per_cable",
+                              **draw)
+        ends = [flow_source(1, name="mover"), flow_source(1, name="anchor")]
+        sys_ = assemble("tensile", [pair, *ends], bonds=[("cables.actuator", "mover.port"),
+                                                         ("cables.joint", "anchor.port")])
+        speed = force_max / draw["K1"] * length / ramp_time
+
+        def inputs(t, v=speed):
+            return [-(v if t < ramp_time else 0.0), 0.0]   # source flow = -(velocity)
+
+        res = simulate(sys_, ramp_time + hold, rate=rate, inputs=inputs, rtol=1e-10,
+                       atol=1e-14, outputs=["cables.F1"])
+        n = len(res.t)
+        elong = np.concatenate([[0.0], np.cumsum(-res.u[:-1, 0] / rate)])
+        cols = {"time_s": res.t,
+                "elongation_m": elong + elongation_noise * rng.standard_normal(n),
+                "force_N": res.output("cables.F1") + rng.uniform(-5, 5)
+                + force_noise * rng.standard_normal(n)}
+        truth = {k: v for k, (v, _u) in table.items()}
+        truth.update({f"sample.{k}": v for k, v in draw.items()})
+        truth["length"] = length
+        out.append(BenchLog("cable", cols, truth, rate))
+    return out

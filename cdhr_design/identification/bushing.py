@@ -13,7 +13,9 @@ covariance by weighted least squares on the CasADi law of
 
 Samples closer than one filter time constant (1 s) to a stop or reversal of the
 actuator, where the filter smears the jump of 5.13 between branches, and samples at
-rest are not used.
+rest are not used. After the filter the record is decimated to 20 samples per cutoff
+period (the information above the cutoff is gone); the residual correlation left is
+accounted for in the covariance (integrated autocorrelation time).
 """
 
 from __future__ import annotations
@@ -54,9 +56,12 @@ def preprocess(log: Log, cutoff: float = 1.0) -> dict[str, np.ndarray]:
         raise IdentificationError(f"{log.path}: sample rate {fs:.3g} Hz too low for the "
                                   f"{cutoff:g} Hz filter")
     sos = signal.butter(2, cutoff, fs=fs, output="sos")
-    out = {"t": t, "q": log["angle_rad"], "v": log["velocity_m_s"]}
+    # after the low-pass the record is oversampled: keep ~20 samples per cutoff period
+    step = max(1, int(fs / (20 * cutoff)))
+    t = t[::step]
+    out = {"t": t, "q": log["angle_rad"][::step], "v": log["velocity_m_s"][::step]}
     for k in (1, 2):
-        f = signal.sosfiltfilt(sos, log[f"force{k}_N"])
+        f = signal.sosfiltfilt(sos, log[f"force{k}_N"])[::step]
         out[f"F{k}"] = f
         out[f"y{k}"] = f - f.mean()
     v = out["v"]

@@ -93,6 +93,13 @@ class FitResult:
 
         return format_table(self)
 
+    def to_params(self, base=None):
+        """The parameter set ``base`` with the identified values (see
+        :func:`cdhr_design.identification.export.to_params`)."""
+        from .export import to_params
+
+        return to_params(self, base)
+
     def plot(self, path=None):
         """Data, fit, 95 % confidence band and residuals (see :mod:`cdhr_design.plotting`)."""
         from ..plotting.identification import plot_fit
@@ -131,25 +138,59 @@ def weighted_least_squares(model: ca.Function, x: np.ndarray, y: np.ndarray,
     xm = x.reshape(len(x), -1).T
     y = np.asarray(y, dtype=float).ravel()
     n, npar = y.size, len(p0)
-    w = np.ones(n) if sigma is None else 1.0 / np.asarray(sigma, dtype=float)
-    if n <= npar:
-        raise IdentificationError(f"{what}: {n} data points for {npar} parameters")
-    s = np.ones(npar) if scale is None else np.asarray(scale, dtype=float)
     p_sym = ca.MX.sym("p", npar)
     x_sym = ca.MX.sym("x", xm.shape[0])
     yi = model(x_sym, p_sym)
     jac = ca.Function("model_jac", [x_sym, p_sym], [yi, ca.jacobian(yi, p_sym)])
     mapped = jac.map(n)
 
-    def evaluate(z):
-        yv, jv = mapped(xm, z * s)
+    def evaluate(p):
+        yv, jv = mapped(xm, p)
         return np.asarray(yv).ravel(), np.asarray(jv).reshape(npar, n, order="F").T
 
+    return _solve(evaluate, y, p0, names, sigma=sigma, scale=scale, bounds=bounds,
+                  what=what, correlated=correlated)
+
+
+def trajectory_least_squares(model, y: np.ndarray, p0: Sequence[float],
+                             names: Sequence[str], *, sigma: np.ndarray | None = None,
+                             scale: Sequence[float] | None = None, bounds: tuple | None = None,
+                             what: str = "fit", correlated: bool = False) -> dict:
+    """As :func:`weighted_least_squares` for a model p -> y (N) evaluated as a whole,
+    e.g. the response of an ODE to a measured input history.
+
+    ``model`` is a CasADi Function p -> y, or a callable p -> (y, dy/dp) that computes
+    its own Jacobian (e.g. by forward sensitivities)."""
+    y = np.asarray(y, dtype=float).ravel()
+    npar = len(p0)
+    if not isinstance(model, ca.Function):
+        return _solve(model, y, p0, names, sigma=sigma, scale=scale, bounds=bounds,
+                      what=what, correlated=correlated)
+    sym = ca.SX if model.is_a("SXFunction") else ca.MX
+    p_sym = sym.sym("p", npar)
+    yp = model(p_sym)
+    jac = ca.Function("traj_jac", [p_sym], [yp, ca.jacobian(yp, p_sym)])
+
+    def evaluate(p):
+        yv, jv = jac(p)
+        return np.asarray(yv).ravel(), np.asarray(jv)
+
+    return _solve(evaluate, y, p0, names, sigma=sigma, scale=scale, bounds=bounds,
+                  what=what, correlated=correlated)
+
+
+def _solve(evaluate, y, p0, names, *, sigma, scale, bounds, what, correlated) -> dict:
+    n, npar = y.size, len(p0)
+    w = np.ones(n) if sigma is None else 1.0 / np.asarray(sigma, dtype=float)
+    if n <= npar:
+        raise IdentificationError(f"{what}: {n} data points for {npar} parameters")
+    s = np.ones(npar) if scale is None else np.asarray(scale, dtype=float)
+
     def fun(z):
-        return w * (y - evaluate(z)[0])
+        return w * (y - evaluate(z * s)[0])
 
     def jacobian(z):
-        return -(w[:, None] * evaluate(z)[1]) * s[None, :]
+        return -(w[:, None] * evaluate(z * s)[1]) * s[None, :]
 
     lb, ub = (-np.inf, np.inf) if bounds is None else bounds
     try:

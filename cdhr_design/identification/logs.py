@@ -72,29 +72,29 @@ def read_log(path: str | Path, required: dict[str, str], *,
         raise LogError(f"{path}: --column {sorted(unknown)[0]}: not a column of this "
                        f"identification (columns: {', '.join(required)})")
     try:
-        text = path.read_text()
+        fh = open(path)
     except OSError as exc:
         raise LogError(f"{path}: cannot read: {exc.strerror}") from None
-    first_nl = text.find("\n")
-    header_line = text if first_nl < 0 else text[:first_nl]
-    header = [h.strip() for h in next(csv.reader([header_line]))] if header_line else []
-    index = {}
-    for name, doc in required.items():
-        want = mapping.get(name, name)
-        if want not in header:
-            raise LogError(f"{path}: column {want!r} ({doc}) missing; header has "
-                           f"{', '.join(header) or 'nothing'}"
-                           + ("" if name in mapping else f"; map another header with "
-                              f"--column {name}=HEADER"))
-        index[name] = header.index(want)
-    body = text[first_nl + 1:] if first_nl >= 0 else ""
-    cols = sorted(set(index.values()))
-    try:
-        data = np.loadtxt(io.StringIO(body), delimiter=",", usecols=cols, ndmin=2,
-                          dtype=float)
-    except ValueError:
-        _locate_bad_cell(path, body, header, cols)
-        raise LogError(f"{path}: cannot parse the numeric columns") from None
+    with fh:
+        header_line = fh.readline().rstrip("\r\n")
+        header = [h.strip() for h in next(csv.reader([header_line]))] if header_line else []
+        index = {}
+        for name, doc in required.items():
+            want = mapping.get(name, name)
+            if want not in header:
+                raise LogError(f"{path}: column {want!r} ({doc}) missing; header has "
+                               f"{', '.join(header) or 'nothing'}"
+                               + ("" if name in mapping else f"; map another header with "
+                                  f"--column {name}=HEADER"))
+            index[name] = header.index(want)
+        cols = sorted(set(index.values()))
+        try:
+            data = np.loadtxt(fh, delimiter=",", usecols=cols, ndmin=2, dtype=float)
+        except ValueError:
+            fh.seek(0)
+            fh.readline()
+            _locate_bad_cell(path, fh.read(), header, cols)
+            raise LogError(f"{path}: cannot parse the numeric columns") from None
     if data.shape[0] < min_rows:
         raise LogError(f"{path}: {data.shape[0]} data rows, at least {min_rows} needed")
     pos = {c: k for k, c in enumerate(cols)}

@@ -59,6 +59,16 @@ class StepRun:
 
 
 @dataclass(frozen=True, eq=False)
+class IdentificationRun:
+    """One identification on simulated bench logs, with the truth used to simulate."""
+
+    fit: object
+    truth: dict[str, float]
+    logs: int
+    rows: int
+
+
+@dataclass(frozen=True, eq=False)
 class ReportData:
     """Everything the report shows."""
 
@@ -70,6 +80,7 @@ class ReportData:
     step: StepRun
     variants: tuple[VariantCheck, ...]
     timings: dict[str, float]
+    identification: tuple[IdentificationRun, ...] = ()
 
 
 def parameter_rows(robot: Robot) -> tuple[ParameterRow, ...]:
@@ -185,9 +196,36 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     t0 = time.perf_counter()
     variants = tuple(_variant_checks(robot, samples=8 if fast else 64))
     timings["power_balance"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ident = identification_runs(fast=fast)
+    timings["identification"] = time.perf_counter() - t0
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step, variants=variants,
-                      timings=timings)
+                      timings=timings, identification=ident)
+
+
+def identification_runs(fast: bool = False) -> tuple[IdentificationRun, ...]:
+    """The three identifications of the bench on simulated logs (known truth)."""
+    from ..identification import bench
+    from ..identification.bushing import identify_bushing
+    from ..identification.cable import identify_cable
+    from ..identification.harmonic import identify_harmonic
+    from ..identification.logs import Log
+
+    bench_robot = load_robot("gear_joint_bench")
+    h = bench.harmonic_bench(bench_robot, seed=1, dwell=1.0 if fast else 1.5)
+    fit_h = identify_harmonic([Log("simulated harmonic.csv", h.columns)],
+                              damping=float(bench_robot.motor.damping[0]))
+    b = bench.bushing_bench(bench_robot, seed=1)
+    fit_b = identify_bushing([Log("simulated bushing.csv", b.columns)])
+    lengths = (1.27, 1.65) if fast else (1.27, 1.27, 1.27, 1.65, 1.65, 1.65)
+    cables = bench.cable_bench(seed=1, lengths=lengths, hold=60.0 if fast else 120.0)
+    fit_c = identify_cable([Log(f"simulated cable_{i + 1}.csv", c.columns)
+                            for i, c in enumerate(cables)], list(lengths))
+    truth_c = {k: cables[0].truth[k] for k in ("K1", "c2", "K3", "c3")}
+    return (IdentificationRun(fit_c, truth_c, len(cables), len(cables[0].columns["time_s"])),
+            IdentificationRun(fit_h, h.truth, 1, len(h.columns["time_s"])),
+            IdentificationRun(fit_b, b.truth, 1, len(b.columns["time_s"])))
 
 
 def random_states(system: System, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

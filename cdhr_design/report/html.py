@@ -40,6 +40,12 @@ def summary(data: ReportData) -> dict:
                            "samples": v.check.samples,
                            "max_relative_error": v.check.max_relative_error,
                            "passed_1e-9": v.check.passed(1e-9)} for v in data.variants],
+        "identification": {
+            run.fit.kind: {"fit": run.fit.to_json(), "truth": run.truth,
+                           "truth_inside_ci95": {n: bool(run.fit.interval(n)[0] <= run.truth[n]
+                                                         <= run.fit.interval(n)[1])
+                                                 for n in run.fit.names}}
+            for run in data.identification},
         "timings_s": data.timings,
     }
 
@@ -56,6 +62,8 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
         plot_step_response(data.step, tmp / "step_response.png")
         plot_modes(data.modes, tmp / "modes.png")
         plot_energy_audit(data.step.audit, tmp / "energy_audit.png")
+        for run in data.identification:
+            run.fit.plot(tmp / f"identification_{run.fit.kind}.png")
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
         if out.exists():
@@ -139,6 +147,34 @@ rest pose; integrated with CVODES (BDF) at a 1 kHz zero-order hold. Screw-nut fr
 <p>Pointwise check dH/dt = P_supplied - P_dissipated at random physical states and inputs,
 for every assembly variant of this robot (error relative to the largest power flowing):</p>
 {pb}
+{_identification_html(data)}
 <p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}</p>
 </body></html>
 """
+
+
+def _identification_html(data: ReportData) -> str:
+    if not data.identification:
+        return ""
+    esc = html.escape
+    parts = ["<h2>5. Identification on simulated bench logs</h2>",
+             "<p>Logs simulated with the package's models and the spec's parameters "
+             "(Table A.2 cable samples drawn with the table's spread, Table 5.2, Table 5.3 "
+             "on the gear-joint bench of Table A.5), with sensor noise; identified as in "
+             "appendix A.1 and section 5.2 (<code>cdhr simulate-bench</code> and "
+             "<code>cdhr identify</code> do the same from the command line).</p>"]
+    for run in data.identification:
+        f = run.fit
+        rows = []
+        for i, n in enumerate(f.names):
+            lo, hi = f.ci95[i]
+            t = run.truth[n]
+            rows.append((n, f"{t:.5g}", f"{f.values[i]:.5g}", f"[{lo:.5g}, {hi:.5g}]",
+                         f.units[i], "yes" if lo <= t <= hi else "no"))
+        parts += [f"<h3>{esc(f.title)}</h3>",
+                  f"<p>{run.logs} log(s), {run.rows} rows each.</p>",
+                  f"<pre>{esc(f.table())}</pre>",
+                  _table(["parameter", "true", "identified", "95 % interval", "unit",
+                          "truth inside"], rows),
+                  f'<img src="identification_{f.kind}.png" alt="{esc(f.kind)} fit">']
+    return "\n".join(parts)
