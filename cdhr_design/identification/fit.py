@@ -2,10 +2,12 @@
 
 The model is a CasADi Function ``(x, p) -> y`` (the same equations the simulator runs),
 mapped over the data; its exact Jacobian in p drives scipy's ``least_squares``
-(trust-region reflective). For these small problems (2 to 4 parameters, up to 10^5
-points) that is about ten times faster than building an IPOPT NLP, which spends its time
-in set-up (measured: 4 ms against 45 ms for the harmonic-drive fit), and the covariance
-comes from the same Jacobian.
+(trust-region reflective, Jacobian-scaled). Measured on the harmonic-drive fit, it is as
+fast as IPOPT through CasADi (4.6 ms against 4.4 ms, set-up included, same optimum), so
+speed does not decide; least_squares is chosen because it returns the residual Jacobian
+at the optimum that the covariance needs, takes bounds, and accepts a Python model with
+its own Jacobian (the cable fit's forward sensitivities) without wrapping it as a CasADi
+callback.
 
 Uncertainty: covariance ``s^2 (J^T W J)^{-1}`` with ``s^2`` the weighted residual variance
 (the weights fix the relative accuracy of the points, the scatter fixes the level), and
