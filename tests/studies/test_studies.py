@@ -17,11 +17,19 @@ def _load(name):
     return mod
 
 
-def test_ch2_cable_pair_reproduces_table_b1a(tmp_path, capsys):
-    study = _load("ch2_cable_pair")
-    results = study.run(tmp_path)
-    assert (tmp_path / "ch2_cable_pair_bode.png").stat().st_size > 0
-    for joint, ours in results.items():
-        for key, pub in study.PUBLISHED[joint].items():
-            assert ours[key] == pytest.approx(pub, rel=study.TOLERANCE[key]), (joint, key)
+def test_ch3_plants_reproduce_table_b1(tmp_path, capsys):
+    """Every entry of Tables B.1a/B.1b within 0.5 % (three printed digits), except the
+    flagged ones, which stay within their stated discrepancy."""
+    study = _load("ch3_plants")
+    ours = study.run(tmp_path)
+    assert (tmp_path / "ch3_cable_bode.png").stat().st_size > 0
+    for joint, entries in study.PUBLISHED.items():
+        for key, pub in entries.items():
+            if (joint, key) in study.FLAGGED:
+                continue
+            assert ours[joint][key] == pytest.approx(pub, rel=study.TOLERANCE), (joint, key)
+    # the flagged gains: 2 c2 / l_c, 0.6 % above the print
+    assert ours[5]["K_pdc"] == pytest.approx(2 * 5.78e9 / 2.9, rel=1e-9)
+    assert ours[5]["K_pdc"] == pytest.approx(3.96e9, rel=1e-2)
+    assert ours[6]["K_pn"] == pytest.approx(1.65e5, rel=1e-2)
     assert "published" in capsys.readouterr().out
