@@ -1,0 +1,97 @@
+"""Outer position loop: PD + gravity compensation (3.16) and its passivity check (3.18-3.20).
+
+With the inner force loop closed, the actuator-cable system is taken as a unit gain
+(section 3.2.2): the outer loop commands the cable force differences dF directly. The law
+is written in joint space and mapped to the anchors through the cable Jacobian:
+
+    tau = g(q) + K_P (q_d - q) - K_D qdot,     dF = J_l(q)^-T tau
+
+so that xi = J_l^T dF = tau (2.34). K_P [N m/rad] and K_D [N m s/rad] must be symmetric
+positive definite; then H_d = 1/2 p^T M^-1 p + 1/2 (q_d - q)^T K_P (q_d - q) (3.18) is a
+Lyapunov function with dH_d/dt = -qdot^T K_D qdot (3.20).
+
+The dissertation writes 3.16 with u = dF and K_D J_l^T qdot; its units for K_P, K_D
+(B.13) are not given. This module's joint-space reading is one consistent choice; the
+cable-space gains of the printed form are K_P,cable = J_l^-T K_P J_l^-1 for a diagonal
+J_l.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..models.multibody import Chain
+from ..models.ports import Component, Port, component
+
+
+class GainError(ValueError):
+    """Gains that violate the stability conditions of 3.2.2."""
+
+
+@dataclass(frozen=True, eq=False)
+class PDGravity:
+    """PD + gravity compensation gains (joint space).
+
+    Attributes
+    ----------
+    K_P : (n, n) stiffness [N m/rad], symmetric positive definite
+    K_D : (n, n) damping [N m s/rad], symmetric positive definite
+    """
+
+    K_P: np.ndarray
+    K_D: np.ndarray
+
+    def __post_init__(self):
+        for name in ("K_P", "K_D"):
+            m = np.atleast_2d(np.asarray(getattr(self, name), dtype=float))
+            if m.shape[0] != m.shape[1]:
+                raise GainError(f"{name}: expected a square matrix, got shape {m.shape}")
+            if not np.allclose(m, m.T, rtol=1e-12, atol=1e-12 * np.abs(m).max()):
+                raise GainError(f"{name}: not symmetric (3.16 needs {name} = {name}^T)")
+            eig = np.linalg.eigvalsh(m)
+            if eig.min() <= 0:
+                raise GainError(f"{name}: not positive definite (smallest eigenvalue "
+                                f"{eig.min():.3g}); 3.20 needs {name} > 0")
+            object.__setattr__(self, name, m)
+        if self.K_P.shape != self.K_D.shape:
+            raise GainError(f"K_P {self.K_P.shape} and K_D {self.K_D.shape} differ in size")
+
+    @classmethod
+    def diagonal(cls, kp, kd, n: int) -> PDGravity:
+        """Diagonal gains, e.g. ``PDGravity.diagonal(225, 21.21, 2)`` (B.13)."""
+        return cls(np.eye(n) * kp, np.eye(n) * kd)
+
+    def torque(self, chain: Chain, q, qdot, q_d) -> np.ndarray:
+        """Joint torque of the law [N m] at q [rad], qdot [rad/s], q_d [rad]."""
+        q, qdot, q_d = (np.asarray(v, dtype=float) for v in (q, qdot, q_d))
+        return chain.gravity_torque(q) + self.K_P @ (q_d - q) - self.K_D @ qdot
+
+    def storage(self, chain: Chain, q, p, q_d) -> float:
+        """H_d of 3.18 [J] at q [rad], momenta p [N m s], q_d [rad]."""
+        q, p, q_d = (np.asarray(v, dtype=float) for v in (q, p, q_d))
+        e = q_d - q
+        return float(0.5 * p @ np.linalg.solve(chain.mass_matrix(q), p)
+                     + 0.5 * e @ self.K_P @ e)
+
+
+def outer_loop_component(gains: PDGravity, chain: Chain, jacobian, *,
+                         name: str = "outer") -> Component:
+    """The law as an ideal force source on the cable anchors, driven by the chain's
+    signals q, qdot (continuous time); input q_d [rad].
+
+    Port ``"cables"`` (flow_in: receives -v_j, returns dF = J_l^-T tau [N]); signal
+    inputs ``q``, ``qdot``; signals ``tau`` [N m].
+    """
+    n = chain.n_q
+    q, qd = ca.SX.sym(f"{name}_q", n), ca.SX.sym(f"{name}_qd", n)
+    q_ref = ca.SX.sym(f"{name}_qref", n)
+    v = ca.SX.sym(f"{name}_v", n)
+    tau = chain.gravity_fn(q) + ca.DM(gains.K_P) @ (q_ref - q) - ca.DM(gains.K_D) @ qd
+    dF = ca.solve(jacobian(q).T, tau)
+    return component(name, ports=[Port("cables", "flow_in", v, dF, "N", "m/s")],
+                     inputs=q_ref, input_names=[f"q_d[{i}]" for i in range(n)],
+                     supplied=-ca.dot(dF, v), signal_inputs=[("q", q), ("qdot", qd)],
+                     signals=[("tau", tau)], description="PD + gravity compensation (3.16)")
