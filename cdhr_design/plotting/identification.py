@@ -80,19 +80,29 @@ def _bushing(plt, result):
 
 def _cable(plt, result):
     d = result.data
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
-    for s in d["stiffness_runs"]:
-        ax[0].plot(s["strain"], s["force"], ".", ms=2, alpha=0.5)
-        ax[0].plot(s["strain"], s["fitted"], "k-", lw=1)
-    ax[0].set_xlabel("strain [-]")
-    ax[0].set_ylabel("force [N]")
-    ax[0].set_title("step 1: K1 by linear regression")
+    fig, ax = plt.subplots(2, 2, figsize=(11, 6.5), gridspec_kw={"height_ratios": [3, 1]})
+    for k, s in enumerate(d["stiffness_runs"]):
+        line, = ax[0, 0].plot(s["strain"], s["force"], ".", ms=2, alpha=0.5,
+                              label=f"experiment {k + 1}")
+        ax[0, 0].plot(s["strain"], s["fitted"], "-", color=line.get_color(), lw=1)
+        ax[1, 0].plot(s["strain"], s["force"] - s["fitted"], ".", ms=2,
+                      color=line.get_color())
+    ax[0, 0].set_ylabel("force [N]")
+    ax[0, 0].set_title("step 1: K1 by linear regression on the ramp")
+    ax[0, 0].legend(fontsize=7)
+    ax[1, 0].set_xlabel("strain [-]")
+    ax[1, 0].set_ylabel("residual [N]")
     for s in d["relaxation_runs"]:
-        ax[1].plot(s["t"], s["force"], ".", ms=2, alpha=0.5)
-        ax[1].plot(s["t"], s["fitted"], "k-", lw=1)
-    ax[1].set_xlabel("time [s]")
-    ax[1].set_ylabel("force [N]")
-    ax[1].set_title("step 2: c2, K3, c3 from the free response")
-    for x in ax:
+        line, = ax[0, 1].plot(s["t"], s["force"], ".", ms=1, alpha=0.4)
+        ax[0, 1].plot(s["t"], s["fitted"], "-", color=line.get_color(), lw=1)
+        ax[1, 1].plot(s["t"], s["force"] - s["fitted"], ".", ms=1, color=line.get_color())
+    ax[0, 1].set_ylabel("force [N]")
+    ax[0, 1].set_title("step 2: response of 2.23 fitted (c2, K3, c3)")
+    ax[1, 1].set_xlabel("time [s]")
+    ax[1, 1].set_ylabel("residual [N]")
+    for x in ax.ravel():
         x.grid(True, alpha=0.3)
+    lo, hi = result.ci95[0]
+    fig.suptitle(f"Cable identification: K1 = {result.values[0]:.4g} N "
+                 f"(95 %: {lo:.4g} .. {hi:.4g}) over {len(d['stiffness_runs'])} experiments")
     return fig
