@@ -13,7 +13,12 @@ from .identification.fit import IdentificationError
 from .identification.logs import LogError
 from .models.system import EquilibriumError
 from .params import ParameterError
+from .pulley.convex import PulleyInfeasibleError
+from .pulley.export import PulleyExportError
 from .simulation import SimulationError
+from .synthesis.outer import GainError
+
+PulleyError = (PulleyInfeasibleError, PulleyExportError)
 
 
 def _cmd_params(args) -> int:
@@ -143,6 +148,62 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_pulley(args) -> int:
+    from pathlib import Path
+
+    from . import pulley as pl
+    from .pulley.export import export_dxf, export_stl
+
+    if args.robot_joint is not None:
+        robot = params.load_robot(args.robot)
+        try:
+            pose = [float(v) for v in args.pose.split(",")] if args.pose else \
+                [-1.5707963267948966] + [0.0] * (robot.n_joints - 1)
+        except ValueError:
+            raise ParameterError(f"--pose {args.pose!r}: expected comma-separated angles "
+                                 "in rad") from None
+        if len(pose) != robot.n_joints:
+            raise ParameterError(f"--pose: {len(pose)} angles for {robot.n_joints} joints")
+        report = pl.design_for_robot(robot, args.robot_joint, pose)
+        print(f"{robot.name} joint {args.robot_joint}: other joints at pose "
+              f"{', '.join(f'{v:.4g}' for v in pose)} rad")
+    else:
+        source = args.example or args.spec
+        if source is None:
+            raise ParameterError("pulley design: give SPEC.toml or --example pendulum|generic")
+        report = pl.design_pulleys(pl.load_spec(source))
+    for name in pl.METHODS:
+        r = report[name]
+        err = "infeasible" if not r.feasible else f"max |error| {r.max_abs_error:.4g} N m"
+        fails = "; ".join(f"pulley {f.pulley} {f.kind} at design angle "
+                          f"{f.design_angle_rad:.3f} rad"
+                          for f in r.failures)
+        print(f"  {name:9s} {err}" + (f" ({fails})" if fails else ""))
+    chosen = report[args.method]
+    if (args.stl or args.dxf) and not chosen.feasible:
+        raise pl.PulleySpecError(f"pulley design: the {args.method} design is infeasible; "
+                                 "nothing written")
+    n = len(chosen.pulleys)
+    for flag, writer in ((args.stl, export_stl), (args.dxf, export_dxf)):
+        if flag:
+            base = Path(flag)
+            for k in range(1, n + 1):
+                path = base if n == 1 else base.with_name(f"{base.stem}_{k}{base.suffix}")
+                writer(chosen, k, path)
+                print(f"wrote {path}")
+    if args.plot:
+        from .plotting.pulley import plot_torque
+
+        plot_torque(report, args.plot)
+        print(f"wrote {args.plot}")
+    if args.json:
+        tmp = Path(args.json + ".tmp")
+        tmp.write_text(report.to_json())
+        tmp.replace(args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cdhr``."""
     p = argparse.ArgumentParser(prog="cdhr", description="Design toolkit for cable-driven "
@@ -177,6 +238,22 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parameter set the identified values go into (and the motor "
                          "damping for the harmonic fit)")
     pi.set_defaults(func=_cmd_identify)
+    pp2 = sub.add_parser("pulley", help="gravity-compensating non-circular pulleys")
+    pp2.add_argument("action", choices=["design"])
+    pp2.add_argument("spec", nargs="?", help="pulley spec TOML")
+    pp2.add_argument("--example", choices=["pendulum", "generic"])
+    pp2.add_argument("--robot", default="planar6_ansaldo")
+    pp2.add_argument("--joint", dest="robot_joint", type=int,
+                     help="design for the gravity torque of this joint of --robot")
+    pp2.add_argument("--pose", help="comma-separated angles of all joints [rad] "
+                     "(default: hanging, q1 = -pi/2)")
+    pp2.add_argument("--method", choices=["analytic", "convex", "refined"],
+                     default="refined", help="design to export")
+    pp2.add_argument("--stl", help="STL file (mm); _1, _2 appended for a pair")
+    pp2.add_argument("--dxf", help="DXF file; _1, _2 appended for a pair")
+    pp2.add_argument("--plot", help="torque figure (PNG)")
+    pp2.add_argument("--json", help="all designs as JSON")
+    pp2.set_defaults(func=_cmd_pulley)
     return p
 
 
@@ -188,7 +265,11 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 2
-    except (SimulationError, EquilibriumError, IdentificationError, LogError) as exc:
+    except PulleyError as exc:
+        print(f"cdhr: error: {exc}", file=sys.stderr)
+        return 1
+    except (SimulationError, EquilibriumError, IdentificationError, LogError,
+            GainError) as exc:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 1
 
