@@ -81,6 +81,7 @@ class ReportData:
     variants: tuple[VariantCheck, ...]
     timings: dict[str, float]
     identification: tuple[IdentificationRun, ...] = ()
+    pulleys: tuple[tuple[str, object], ...] = ()
 
 
 def parameter_rows(robot: Robot) -> tuple[ParameterRow, ...]:
@@ -199,9 +200,25 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     t0 = time.perf_counter()
     ident = identification_runs(fast=fast)
     timings["identification"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    pulleys = pulley_designs(robot)
+    timings["pulleys"] = time.perf_counter() - t0
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step, variants=variants,
-                      timings=timings, identification=ident)
+                      timings=timings, identification=ident, pulleys=pulleys)
+
+
+def pulley_designs(robot: Robot) -> tuple[tuple[str, object], ...]:
+    """The two examples of section 4.4 and a gravity-compensating pair for joint 2 of the
+    robot (other joints at the rest guess), when the robot has two joints or more."""
+    from ..pulley import design_for_robot, design_pulleys, load_spec
+
+    out = [("inverted pendulum (4.4.1)", design_pulleys(load_spec("pendulum"))),
+           ("generic torque (4.4.2)", design_pulleys(load_spec("generic")))]
+    if robot.n_joints >= 2 and abs(abs(robot.kinematics.alpha[0]) - np.pi / 2) < 1e-9:
+        pose = default_rest_guess(robot)
+        out.append((f"{robot.name} joint 2, gravity torque", design_for_robot(robot, 2, pose)))
+    return tuple(out)
 
 
 def identification_runs(fast: bool = False) -> tuple[IdentificationRun, ...]:

@@ -46,6 +46,10 @@ def summary(data: ReportData) -> dict:
                                                          <= run.fit.interval(n)[1])
                                                  for n in run.fit.names}}
             for run in data.identification},
+        "pulleys": {title: {m: {"feasible": rep[m].feasible,
+                                "max_abs_error_Nm": rep[m].max_abs_error}
+                            for m in ("analytic", "convex", "refined")}
+                    for title, rep in data.pulleys},
         "timings_s": data.timings,
     }
 
@@ -64,6 +68,12 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
         plot_energy_audit(data.step.audit, tmp / "energy_audit.png")
         for run in data.identification:
             run.fit.plot(tmp / f"identification_{run.fit.kind}.png")
+        if data.pulleys:
+            from ..plotting.pulley import plot_profiles, plot_torque
+
+            for k, (_title, rep) in enumerate(data.pulleys):
+                plot_profiles(rep, tmp / f"pulley_{k}_profiles.png")
+                plot_torque(rep, tmp / f"pulley_{k}_torque.png")
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
         if out.exists():
@@ -148,6 +158,7 @@ rest pose; integrated with CVODES (BDF) at a 1 kHz zero-order hold. Screw-nut fr
 for every assembly variant of this robot (error relative to the largest power flowing):</p>
 {pb}
 {_identification_html(data)}
+{_pulley_html(data)}
 <p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}</p>
 </body></html>
 """
@@ -177,4 +188,30 @@ def _identification_html(data: ReportData) -> str:
                   _table(["parameter", "true", "identified", "95 % interval", "unit",
                           "truth inside"], rows),
                   f'<img src="identification_{f.kind}.png" alt="{esc(f.kind)} fit">']
+    return "\n".join(parts)
+
+
+def _pulley_html(data: ReportData) -> str:
+    if not data.pulleys:
+        return ""
+    parts = ["<h2>6. Gravity-compensating pulleys</h2>",
+             "<p>Each design is verified from its manufactured outline alone (cable tangent, "
+             "spring elongation and torque recomputed over the range); 'refined' is the "
+             "sequential-convex improvement over the paper's convex design "
+             "(<code>cdhr pulley design</code> exports STL/DXF).</p>"]
+    for k, (title, rep) in enumerate(data.pulleys):
+        rows = []
+        for m in ("analytic", "convex", "refined"):
+            r = rep[m]
+            fails = "; ".join(f"pulley {f.pulley} {f.kind} at {f.design_angle_rad:.3f} rad"
+                              for f in r.failures) or "-"
+            err = "-" if not r.feasible else f"{r.max_abs_error:.3g}"
+            rows.append((m, "yes" if r.feasible else "no", err, fails))
+        extra = ""
+        if getattr(rep, "robot", None) is not None:
+            extra = f"<p>{html.escape(str(rep.robot))}</p>"
+        parts += [f"<h3>{html.escape(title)}</h3>", extra,
+                  _table(["method", "feasible", "max |error| [N m]", "failures"], rows),
+                  f'<img src="pulley_{k}_profiles.png" alt="profiles">',
+                  f'<img src="pulley_{k}_torque.png" alt="torque">']
     return "\n".join(parts)

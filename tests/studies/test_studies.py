@@ -33,3 +33,27 @@ def test_ch3_plants_reproduce_table_b1(tmp_path, capsys):
     assert ours[5]["K_pdc"] == pytest.approx(3.96e9, rel=1e-2)
     assert ours[6]["K_pn"] == pytest.approx(1.65e5, rel=1e-2)
     assert "published" in capsys.readouterr().out
+
+
+def test_ch4_pulley_acceptance(tmp_path, capsys):
+    """Chapter 4 acceptance (issue tolerances): analytic generic infeasible (curvature
+    zero at 0.54 +- 0.01 rad on one pulley, non-regular point at 0.91 +- 0.02 rad on the
+    other); analytic pendulum feasible with ~0 error; convex feasible in both; d_off 79.6
+    and 86.4 (Tables 4.1, 4.3); refined below convex and below the published convex
+    maxima 2.2 and 6.4 N m."""
+    study = _load("ch4_pulley")
+    out = study.run(tmp_path)
+    assert any(tmp_path.iterdir())
+    assert out["pendulum"]["d_off_Nm"] == pytest.approx(79.6, abs=0.05)
+    assert out["generic"]["d_off_Nm"] == pytest.approx(86.4, abs=0.05)
+    pend, gen = out["pendulum"], out["generic"]
+    assert pend["analytic"]["feasible"] and pend["analytic"]["max_abs_error_Nm"] < 1e-3
+    assert not gen["analytic"]["feasible"]
+    kinds = {(k, round(d, 3)) for _p, k, _a, d in gen["analytic"]["failures"]}
+    assert any(k == "curvature" and abs(d - 0.54) <= 0.01 for k, d in kinds)
+    assert any(k == "non_regular" and abs(d - 0.91) <= 0.02 for k, d in kinds)
+    for ex, published in ((pend, 2.2), (gen, 6.4)):
+        assert ex["convex"]["feasible"] and ex["refined"]["feasible"]
+        assert ex["refined"]["max_abs_error_Nm"] < ex["convex"]["max_abs_error_Nm"]
+        assert ex["refined"]["max_abs_error_Nm"] < published
+    assert "Table 4.2" in capsys.readouterr().out
