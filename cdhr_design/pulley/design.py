@@ -304,7 +304,7 @@ class PulleyDesignReport:
             {"spec": {...}, "split": {"antagonistic", "lambda", "d_off_Nm", "d_off_rule_Nm",
              "d_off_min_Nm", "sub_profiles"}, "table_angles_rad": [...],
              "robot": {...} | null,
-             "methods": {"analytic" | "convex" | "refined": {
+             "designs": {"analytic" | "convex" | "refined": {
                  "feasible": bool, "max_abs_error_Nm": float | null,
                  "error_at_Nm": {"<angle rad>": float | null}, "percent_error_at": {...},
                  "failures": [{"pulley", "kind", "angle_rad", "design_angle_rad",
@@ -332,7 +332,7 @@ class PulleyDesignReport:
                       "sub_profiles": [sp.describe() for sp in self.split.subs]},
             "table_angles_rad": [float(a) for a in s.tabulated_angles()],
             "robot": None if self.robot is None else self.robot.to_dict(),
-            "methods": {r.method: r.to_dict(points) for r in self.results},
+            "designs": {r.method: r.to_dict(points) for r in self.results},
         }
 
     def to_json(self, indent: int | None = 1, points: bool = True) -> str:

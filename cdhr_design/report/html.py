@@ -69,11 +69,12 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
         for run in data.identification:
             run.fit.plot(tmp / f"identification_{run.fit.kind}.png")
         if data.pulleys:
-            from ..plotting.pulley import plot_profiles, plot_torque
+            from ..plotting.pulley import plot_constraints, plot_profiles, plot_torque
 
             for k, (_title, rep) in enumerate(data.pulleys):
                 plot_profiles(rep, tmp / f"pulley_{k}_profiles.png")
                 plot_torque(rep, tmp / f"pulley_{k}_torque.png")
+                plot_constraints(rep, tmp / f"pulley_{k}_constraints.png")
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
         if out.exists():
@@ -213,5 +214,6 @@ def _pulley_html(data: ReportData) -> str:
         parts += [f"<h3>{html.escape(title)}</h3>", extra,
                   _table(["method", "feasible", "max |error| [N m]", "failures"], rows),
                   f'<img src="pulley_{k}_profiles.png" alt="profiles">',
-                  f'<img src="pulley_{k}_torque.png" alt="torque">']
+                  f'<img src="pulley_{k}_torque.png" alt="torque">',
+                  f'<img src="pulley_{k}_constraints.png" alt="constraints">']
     return "\n".join(parts)

@@ -18,9 +18,9 @@ def test_pendulum_example_exports_a_watertight_pair(tmp_path, capsys):
         mesh = trimesh.load(tmp_path / f"p_{k}.stl")
         assert mesh.is_watertight and mesh.volume > 0
     doc = json.loads(js.read_text())
-    assert doc["methods"]["analytic"]["feasible"] is True
-    assert doc["methods"]["analytic"]["max_abs_error_Nm"] < 1e-3      # round-off (4.4.1)
-    assert doc["methods"]["refined"]["max_abs_error_Nm"] < 2.2         # published convex max
+    assert doc["designs"]["analytic"]["feasible"] is True
+    assert doc["designs"]["analytic"]["max_abs_error_Nm"] < 1e-3      # round-off (4.4.1)
+    assert doc["designs"]["refined"]["max_abs_error_Nm"] < 2.2         # published convex max
     assert "refined" in capsys.readouterr().out
 
 

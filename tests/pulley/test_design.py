@@ -198,12 +198,12 @@ def test_infeasible_program_names_the_family():
 
 def test_report_json_layout(reports):
     doc = json.loads(reports["generic"].to_json())
-    assert set(doc["methods"]) == set(METHODS)
-    an = doc["methods"]["analytic"]
+    assert set(doc["designs"]) == set(METHODS)
+    an = doc["designs"]["analytic"]
     assert an["feasible"] is False and an["max_abs_error_Nm"] is None
     assert {f["kind"] for f in an["failures"]} == {"curvature", "non_regular"}
     assert all({"pulley", "kind", "angle_rad"} <= set(f) for f in an["failures"])
-    cv = doc["methods"]["convex"]
+    cv = doc["designs"]["convex"]
     assert cv["feasible"] is True and cv["max_abs_error_Nm"] > 0
     assert len(cv["error_at_Nm"]) == 9
     assert float(next(iter(cv["error_at_Nm"]))) == pytest.approx(np.pi / 6, abs=1e-6)
