@@ -16,6 +16,7 @@ from .params import ParameterError
 from .pulley.convex import PulleyInfeasibleError
 from .pulley.export import PulleyExportError
 from .simulation import SimulationError
+from .synthesis.hinf import SynthesisError
 from .synthesis.outer import GainError
 
 PulleyError = (PulleyInfeasibleError, PulleyExportError)
@@ -148,6 +149,97 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _load_requirements(path):
+    from .params.io import read_toml
+    from .synthesis.requirements import Requirements
+
+    if path is None:
+        return Requirements()
+    from pathlib import Path
+
+    doc = read_toml(Path(path))
+    table = doc.get("requirements", doc)
+    known = set(Requirements.__dataclass_fields__)
+    for key in table:
+        if key not in known:
+            raise ParameterError(f"{path}: [requirements] {key}: unknown field (known: "
+                                 f"{', '.join(sorted(known))})")
+    try:
+        return Requirements(**table)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{path}: [requirements] {exc}") from None
+
+
+def _cmd_synth(args) -> int:
+    import numpy as np
+
+    from .synthesis import export
+
+    if args.what == "hinf":
+        from .synthesis.hinf import generalized_plant, hinf_lmi
+
+        if not args.plant:
+            raise ParameterError("synth hinf: give the generalised plant PLANT.npz")
+        try:
+            data = np.load(args.plant)
+        except (OSError, ValueError) as exc:
+            raise ParameterError(f"{args.plant}: cannot read as .npz: {exc}") from None
+        keys = set(data.files)
+
+        def get(*names, required=True):
+            for n in names:
+                if n in keys:
+                    return data[n]
+            if required:
+                raise ParameterError(f"{args.plant}: key {' or '.join(names)} missing "
+                                     f"(has {', '.join(sorted(keys))})")
+            return None
+
+        plant = generalized_plant(get("A"), get("B1"), get("B2", "B"), get("C1"),
+                                  get("C2", "C"), get("D11"), get("D12"), get("D21"),
+                                  get("D22", required=False))
+        res = hinf_lmi(plant, nmeas=args.nmeas, ncon=args.ncon)
+        print(f"gamma achieved {res.gamma_achieved:.6g} (LMI {res.gamma_lmi:.6g}), "
+              f"closed loop {'stable' if res.stable else 'UNSTABLE'}, {res.time_s:.2f} s")
+        if args.out:
+            export.write_json(args.out, res.to_json())
+            print(f"wrote {args.out}")
+        return 0
+    from .synthesis.inner import design_inner_loop
+
+    req = _load_requirements(args.requirements)
+    design = design_inner_loop(args.robot, args.joint, requirements=req,
+                               weights_kind=args.weights)
+    disc = export.discretise(design.reduced, args.rate, method=args.method)
+    print(f"joint {args.joint}: gamma achieved {design.synthesis.gamma_achieved:.4g}, "
+          f"controller {design.full.nstates} states, reduced to {design.reduced.nstates}")
+    print("full controller on the real plant:")
+    print(design.verification_full.table())
+    print("reduced controller on the real plant:")
+    print(design.verification_reduced.table())
+    doc = {"robot": args.robot, "joint": args.joint,
+           "weights": args.weights, "gamma_achieved": design.synthesis.gamma_achieved,
+           "gamma_lmi": design.synthesis.gamma_lmi,
+           "full": export.state_space_json(design.full),
+           "reduced": export.state_space_json(design.reduced),
+           "discrete": {**export.state_space_json(disc), "method": args.method},
+           "torque_command_unit": "per mille of the rated torque k_m i_n",
+           "verification": design.verification_reduced.to_json(),
+           "verification_full": design.verification_full.to_json()}
+    if args.out:
+        export.write_json(args.out, doc)
+        print(f"wrote {args.out}")
+    if args.c_header:
+        export.write_c_header(args.c_header, disc, name=f"inner_j{args.joint}")
+        print(f"wrote {args.c_header}")
+    if args.plot:
+        from .plotting.synthesis import plot_inner_loop
+
+        for path in plot_inner_loop(design, args.plot):
+            print(f"wrote {path}")
+    return 0 if design.verification_reduced.passed else 3
+
+
 def _cmd_pulley(args) -> int:
     from pathlib import Path
 
@@ -238,6 +330,21 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parameter set the identified values go into (and the motor "
                          "damping for the harmonic fit)")
     pi.set_defaults(func=_cmd_identify)
+    py = sub.add_parser("synth", help="controller synthesis (inner H-infinity loop)")
+    py.add_argument("what", choices=["inner", "hinf"])
+    py.add_argument("plant", nargs="?", help="synth hinf: generalised plant .npz")
+    py.add_argument("--robot", default="planar6_ansaldo")
+    py.add_argument("--joint", type=int, default=5)
+    py.add_argument("--requirements", help="TOML with a [requirements] table (Table 3.1)")
+    py.add_argument("--weights", choices=["derived", "paper"], default="derived")
+    py.add_argument("--rate", type=float, default=200.0, help="controller rate [Hz]")
+    py.add_argument("--method", choices=["tustin", "zoh"], default="tustin")
+    py.add_argument("--out", help="controller JSON")
+    py.add_argument("--c-header", help="C header with the discrete controller")
+    py.add_argument("--plot", help="directory for the figures")
+    py.add_argument("--nmeas", type=int, default=1)
+    py.add_argument("--ncon", type=int, default=1)
+    py.set_defaults(func=_cmd_synth)
     pp2 = sub.add_parser("pulley", help="gravity-compensating non-circular pulleys")
     pp2.add_argument("action", choices=["design"])
     pp2.add_argument("spec", nargs="?", help="pulley spec TOML")
@@ -269,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 1
     except (SimulationError, EquilibriumError, IdentificationError, LogError,
-            GainError) as exc:
+            SynthesisError, GainError) as exc:
         print(f"cdhr: error: {exc}", file=sys.stderr)
         return 1
 

@@ -57,3 +57,16 @@ def test_ch4_pulley_acceptance(tmp_path, capsys):
         assert ex["refined"]["max_abs_error_Nm"] < ex["convex"]["max_abs_error_Nm"]
         assert ex["refined"]["max_abs_error_Nm"] < published
     assert "Table 4.2" in capsys.readouterr().out
+
+
+def test_ch3_inner_loop_reproduces_table_b3(capsys):
+    """The paper's controllers B.11/B.12 on our real plant give Table B.3 within the
+    stated tolerances, and meet every Table 3.1 requirement."""
+    study = _load("ch3_inner_loop")
+    ours = study.run()
+    for joint, col in ((5, 0), (6, 1)):
+        assert ours[joint]["_passed"]
+        for name, published in study.PUBLISHED.items():
+            tol = study.TOLERANCE[name][0]
+            assert ours[joint][name] == pytest.approx(published[col], rel=tol), (joint, name)
+    assert "Table B.3" in capsys.readouterr().out

@@ -1,0 +1,60 @@
+"""Inner-loop pipeline on joint 5: generalised plant, LMI synthesis, reduction and
+verification on the real plant."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from cdhr_design.synthesis.inner import design_inner_loop, reduce_fast_modes
+
+
+def _close(gen, k):
+    """Lower LFT of the augw plant (inputs [w; u], outputs [z; v], D22 = 0), u = K v."""
+    a, b, c, d = (np.asarray(m, float) for m in (gen.A, gen.B, gen.C, gen.D))
+    b1, b2, c1, c2 = b[:, :-1], b[:, -1:], c[:-1], c[-1:]
+    d11, d12, d21 = d[:-1, :-1], d[:-1, -1:], d[-1:, :-1]
+    ak, bk, ck, dk = (np.atleast_2d(np.asarray(m, float)) for m in (k.A, k.B, k.C, k.D))
+    acl = np.block([[a + b2 @ dk @ c2, b2 @ ck], [bk @ c2, ak]])
+    bcl = np.vstack([b1 + b2 @ dk @ d21, bk @ d21])
+    ccl = np.hstack([c1 + d12 @ dk @ c2, d12 @ ck])
+    return control.ss(acl, bcl, ccl, d11 + d12 @ dk @ d21)
+
+
+@pytest.fixture(scope="module")
+def design():
+    return design_inner_loop("planar6_ansaldo", 5, weights_kind="paper")
+
+
+def test_synthesised_loop_is_stable_on_the_real_plant(design):
+    assert design.synthesis.stable
+    assert design.verification_full.stable and design.verification_reduced.stable
+    # the reported level is the closed-loop H-infinity norm, checked here by a sweep
+    from cdhr_design.synthesis.inner import generalised_plant
+    gen, _w3 = generalised_plant(design.nominal, design.weights, None, paper=True)
+    cl = _close(gen, design.full)
+    w = np.logspace(-6, 6, 4000)
+    resp = np.asarray(control.frequency_response(cl, w).complex)     # (nz, 1, nw)
+    peak = np.sqrt((np.abs(resp) ** 2).sum(axis=0)).max()            # one input: column norm
+    assert peak == pytest.approx(design.synthesis.gamma_achieved, rel=0.01)
+
+
+def test_reduction_keeps_the_low_frequency_controller(design):
+    full, red = design.full, design.reduced
+    assert red.nstates < full.nstates
+    assert np.all(np.abs(red.poles()) < 500.0)
+    w = np.logspace(-3, 1.5, 20)                        # up to ~30 rad/s, below the cut
+    f = control.frequency_response(full, w).complex.ravel()
+    r = control.frequency_response(red, w).complex.ravel()
+    np.testing.assert_allclose(np.abs(r), np.abs(f), rtol=0.02)
+
+
+def test_reduce_fast_modes_is_exact_on_separated_dynamics():
+    s = control.tf("s")
+    slow = 5.0 * (s + 1.6) / ((s + 0.144) * (s**2 + 52.55 * s + 1376))
+    k = control.ss(slow * 1 / (1 + s / 2e4))
+    r = reduce_fast_modes(k, cutoff=500.0)
+    assert r.nstates == 3
+    np.testing.assert_allclose(np.sort_complex(r.poles()), np.sort_complex(
+        control.ss(slow).poles()), rtol=1e-3)
