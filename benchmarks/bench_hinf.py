@@ -4,7 +4,9 @@ For each plant prints gamma_lmi, gamma_achieved, the reference level and the wal
 ``hinf_lmi`` (best of a few runs, set-up included).  The Riccati synthesis of
 python-control (``hinfsyn``, SLICOT SB10AD) is the baseline, measured in the same run where
 it works; it is run in a child process with a time limit because it fails or hangs on
-most of these plants.  Ratios are LMI / Riccati.
+most of these plants, and with single-threaded BLAS there (on a loaded 2-core machine the
+threaded OpenBLAS made SB10AD 10-100 times slower on these tiny matrices and its time
+erratic; the LMI route is unaffected).  Ratios are LMI / Riccati.
 
 Run: python benchmarks/bench_hinf.py [--repeat N] [--timeout SECONDS]
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing as mp
+import os
 import time
 import warnings
 from pathlib import Path
@@ -36,6 +39,8 @@ def _plant(name: str) -> control.StateSpace:
 def _hinfsyn_child(name: str, nmeas: int, ncon: int, queue) -> None:
     """Child process: time hinfsyn and report (time, gamma, achieved) or the error."""
     plant = _plant(name)
+    import slycot  # noqa: F401 - loaded before the clock starts (hinfsyn imports it lazily)
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -70,6 +75,8 @@ def main() -> None:
     args = parser.parse_args()
     if not COMPLEIB.is_dir():
         raise SystemExit(f"COMPleib data not found at {COMPLEIB}")
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # read by the hinfsyn child processes only
     ref = json.loads((COMPLEIB / "reference.json").read_text())
 
     print(f"{'plant':5s} {'gamma_lmi':>10s} {'achieved':>10s} {'reference':>10s} "

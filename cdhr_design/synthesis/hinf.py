@@ -267,6 +267,9 @@ def hinf_lmi(
         raise SynthesisError(f"backoff must be a finite number > 1, got {backoff}")
     if bound is not None and not (np.isfinite(bound) and bound > 0):
         raise SynthesisError(f"bound must be a finite number > 0, got {bound}")
+    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
+        raise SynthesisError(f"solver {solver!r} is not an installed cvxpy solver "
+                             f"({', '.join(cp.installed_solvers())})")
     parts = _partition(plant, nmeas, ncon)
     scaled = _scale(*parts[:8])
     dims = (parts[0].shape[0], parts[1].shape[1], parts[2].shape[1], parts[3].shape[0],
@@ -798,7 +801,8 @@ class _Context:
         except SynthesisError:
             status_b = "solver_error"
         status = f"{status_a}/{status_b}"
-        if status_b in _OK_STATUSES and v.X.value is not None:
+        if status_b in _OK_STATUSES and v.X.value is not None and t.value is not None \
+                and float(t.value) > 0:
             return v.values(), status
         if first is not None:
             return first, status
