@@ -9,6 +9,7 @@ from dataclasses import fields
 import numpy as np
 
 from . import params
+from .fileio import atomic_write_text
 from .identification.fit import IdentificationError
 from .identification.logs import LogError
 from .models.system import EquilibriumError
@@ -113,7 +114,6 @@ def _cmd_simulate_bench(args) -> int:
 
 def _cmd_identify(args) -> int:
     import json
-    from pathlib import Path
 
     from .identification import bushing, cable, harmonic
     from .identification.logs import parse_mapping, read_log
@@ -139,9 +139,7 @@ def _cmd_identify(args) -> int:
         params.dump(result.to_params(base), args.out)
         print(f"wrote {args.out}")
     if args.json:
-        tmp = Path(args.json + ".tmp")
-        tmp.write_text(json.dumps(result.to_json(), indent=2))
-        tmp.replace(args.json)
+        atomic_write_text(args.json, json.dumps(result.to_json(), indent=2))
         print(f"wrote {args.json}")
     if args.plot:
         result.plot(args.plot)
@@ -289,9 +287,7 @@ def _cmd_pulley(args) -> int:
         plot_torque(report, args.plot)
         print(f"wrote {args.plot}")
     if args.json:
-        tmp = Path(args.json + ".tmp")
-        tmp.write_text(report.to_json())
-        tmp.replace(args.json)
+        atomic_write_text(args.json, report.to_json())
         print(f"wrote {args.json}")
     return 0
 

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fileio import atomic_write_text
+
 
 class LogError(ValueError):
     """A log cannot be used: the one-line message names file, column and row."""
@@ -136,11 +138,9 @@ def _locate_bad_cell(path: Path, body: str, header: list[str], cols: list[int]) 
 
 def write_log(path: str | Path, columns: dict[str, np.ndarray], precision: int = 9) -> None:
     """Write columns to a CSV log atomically (header = column names)."""
-    path = Path(path)
     names = list(columns)
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        fh.write(",".join(names) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt=f"%.{precision}g")
-    tmp.replace(path)
+    buf = io.StringIO()
+    buf.write(",".join(names) + "\n")
+    np.savetxt(buf, data, delimiter=",", fmt=f"%.{precision}g")
+    atomic_write_text(path, buf.getvalue())

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from ..fileio import atomic_write_text
 from .schema import (
     BushingFriction,
     CableMaterial,
@@ -399,11 +400,7 @@ def dumps(obj: Robot | CableMaterial) -> str:
 
 def dump(obj: Robot | CableMaterial, path: str | Path) -> None:
     """Write a parameter set to ``path`` (atomically: no half-written file on error)."""
-    path = Path(path)
-    data = dumps(obj)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(data)
-    tmp.replace(path)
+    atomic_write_text(path, dumps(obj))
 
 
 def equal(a: Any, b: Any, rtol: float = 1e-12) -> bool:

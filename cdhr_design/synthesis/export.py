@@ -8,10 +8,11 @@ python-control's ``sample_system``. Both writers are atomic (a temporary file re
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import control
 import numpy as np
+
+from ..fileio import atomic_write_text
 
 METHODS = ("tustin", "zoh", "foh")
 
@@ -42,16 +43,9 @@ def state_space_json(sys_: control.StateSpace) -> dict:
     return out
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-
-
 def write_json(path, document: dict) -> None:
     """Write a JSON document atomically."""
-    _atomic_write(Path(path), json.dumps(document, indent=2))
+    atomic_write_text(path, json.dumps(document, indent=2))
 
 
 def c_header(sys_: control.StateSpace, name: str = "ctrl") -> str:
@@ -96,4 +90,4 @@ def c_header(sys_: control.StateSpace, name: str = "ctrl") -> str:
 
 def write_c_header(path, sys_: control.StateSpace, name: str = "ctrl") -> None:
     """Write :func:`c_header` atomically."""
-    _atomic_write(Path(path), c_header(sys_, name))
+    atomic_write_text(path, c_header(sys_, name))
