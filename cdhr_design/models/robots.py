@@ -78,8 +78,33 @@ class ModelOptions:
     pulleys: dict | None = None
 
 
+_CHAINS: dict[bytes, Chain] = {}
+
+
+def _chain_key(robot: Robot) -> bytes:
+    parts = []
+    for group in (robot.kinematics, robot.links):
+        for name, value in sorted(vars(group).items()):
+            parts.append(f"{name}{np.shape(value)}".encode())
+            parts.append(repr(value).encode() if value is None or isinstance(value, str)
+                         else np.asarray(value, dtype=float).tobytes())
+    return b"|".join(parts)
+
+
 def chain_of(robot: Robot) -> Chain:
-    """The rigid multibody chain of a parameter set."""
+    """The rigid multibody chain of a parameter set (shared between parameter sets with
+    the same kinematics and links: a robustness sweep that perturbs the cables builds it
+    once)."""
+    key = _chain_key(robot)
+    hit = _CHAINS.get(key)
+    if hit is None:
+        if len(_CHAINS) > 32:
+            _CHAINS.clear()
+        hit = _CHAINS[key] = _build_chain(robot)
+    return hit
+
+
+def _build_chain(robot: Robot) -> Chain:
     k, lk = robot.kinematics, robot.links
     dh = np.column_stack([k.a, k.alpha, k.d, k.theta_offset])
     tool = None

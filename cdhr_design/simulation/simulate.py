@@ -3,7 +3,9 @@
 The inputs are held constant between sample instants (zero-order hold at ``rate``, the
 200 Hz of the real-time target of appendix C by default), exactly as a digital
 controller drives the motor drivers. Integration inside each interval is by a stiff
-implicit method: CasADi's CVODES (BDF, default) or IDAS, or scipy's BDF / Radau.
+implicit method: CasADi's CVODES (BDF, default) or IDAS, scipy's BDF / Radau, or a
+fixed-step Rosenbrock method (RODAS3, :mod:`.rosenbrock`: ``substeps`` steps per
+sample, no restart cost; for long closed-loop runs see :mod:`.sampled`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from ..models.system import System
 
-METHODS = ("cvodes", "idas", "bdf", "radau")
+METHODS = ("cvodes", "idas", "bdf", "radau", "rodas3")
 
 
 class SimulationError(RuntimeError):
@@ -118,7 +120,8 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
              controller: Controller | None = None, reference=None, rate: float = 200.0,
              method: str = "cvodes", rtol: float = 1e-8, atol: float = 1e-10,
              outputs: Sequence[str] | None = None, compile_c: bool = False,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None,
+             substeps: int = 5) -> SimulationResult:
     """Simulate ``system`` from ``x0`` for ``t_final`` seconds.
 
     Parameters
@@ -139,7 +142,8 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     rate : float
         Sample rate [Hz] of the hold and of the recorded histories.
     method : str
-        ``"cvodes"`` (default), ``"idas"``, ``"bdf"`` or ``"radau"``.
+        ``"cvodes"`` (default), ``"idas"``, ``"bdf"``, ``"radau"`` or ``"rodas3"``
+        (fixed step, ``substeps`` per sample; ``rtol``/``atol`` unused).
     rtol, atol : float
         Integrator tolerances.
     outputs : sequence of str, optional
@@ -151,6 +155,8 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
         integrators only).
     progress : callable, optional
         Called with the fraction done (0..1) about every 5 %.
+    substeps : int
+        ``method="rodas3"``: Rosenbrock steps per sample period.
 
     Returns
     -------
@@ -174,12 +180,11 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     ufun = _input_function(inputs, system.nu)
     names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
         if outputs is None else list(outputs)
-    yfun = system.output_function(names)
     meas = None
     if controller is not None:
         controller.reset()
         meas = _measurement_function(system, controller.measurements)
-    step = _stepper(system, dt, method, rtol, atol, compile_c)
+    step = _stepper(system, dt, method, rtol, atol, compile_c, substeps)
     xs = np.zeros((steps + 1, system.nx))
     us = np.zeros((steps + 1, max(system.nu, 0)))
     qs = np.zeros((steps, 2))
@@ -209,9 +214,28 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
                 next_report += 0.05
     wall = time.perf_counter() - start
     us[-1] = us[-2] if steps else us[-1]
+    if progress is not None:
+        progress(1.0)
+    return make_result(system, t, xs, us, qs, names, method, rate, wall)
+
+
+def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
+                qs: np.ndarray, names: Sequence[str], method: str, rate: float,
+                wall: float) -> SimulationResult:
+    """A :class:`SimulationResult` from the state and input histories and the per-sample
+    (supplied, dissipated) energies ``qs`` [J]: evaluates the outputs ``names`` and the
+    stored energy.
+
+    Raises
+    ------
+    SimulationError
+        If a state is not finite (names the first such time).
+    """
+    steps = len(t) - 1
     if not np.all(np.isfinite(xs)):
         bad = int(np.argmax(~np.all(np.isfinite(xs), axis=1)))
         raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s")
+    yfun = system.output_function(list(names))
     ymat = np.asarray(yfun.map(steps + 1)(xs.T, us.T)).T
     recorded, col = {}, 0
     for n in names:
@@ -219,8 +243,6 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
         recorded[n] = ymat[:, col:col + k]
         col += k
     energy = np.asarray(system.energy_function.map(steps + 1)(xs.T)).ravel()
-    if progress is not None:
-        progress(1.0)
     return SimulationResult(system_name=system.name, t=t, x=xs, u=us, outputs=recorded,
                             state_names=system.state_names, input_names=system.input_names,
                             method=method, rate=rate, wall_time=wall, energy=energy,
@@ -228,7 +250,9 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
                             dissipated_energy=np.concatenate([[0.0], np.cumsum(qs[:, 1])]))
 
 
-def _measurement_function(system: System, names: Sequence[str]):
+def _measurement_function(system: System, names: Sequence[str], symbolic: bool = False):
+    """(x, u) -> the named outputs or states, stacked: a numpy callable, or with
+    ``symbolic`` the CasADi Function."""
     exprs = []
     for n in names:
         if n in system.outputs:
@@ -239,6 +263,8 @@ def _measurement_function(system: System, names: Sequence[str]):
             raise KeyError(f"controller measurement {n!r} is neither an output nor a state "
                            f"of {system.name!r}")
     fun = ca.Function("meas", [system.x, system.u], [ca.vertcat(*exprs)])
+    if symbolic:
+        return fun
     return lambda x, u: np.asarray(fun(x, u)).ravel()
 
 
@@ -309,7 +335,16 @@ def _last_line(exc: Exception) -> str:
 
 
 def _stepper(system: System, dt: float, method: str, rtol: float, atol: float,
-             compile_c: bool = False):
+             compile_c: bool = False, substeps: int = 5):
+    if method == "rodas3":
+        from .rosenbrock import rosenbrock_step
+
+        F = rosenbrock_step(system, dt, substeps)
+
+        def step(x, u):
+            xf, qf = F(x, u)
+            return np.asarray(xf).ravel(), np.asarray(qf).ravel()
+        return step
     if method in ("cvodes", "idas"):
         F = _integrator(system, dt, method, rtol, atol, 1, compile_c)
 

@@ -24,28 +24,36 @@ Every sample (200 Hz, zero-order hold as on the real-time target):
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
+from ..models.friction import screw_nut_torque
 from ..models.robots import chain_of
+from ..models.routing import jacobian_for
 from .design import CascadeDesign, joint_numbers
 from .hardware import HardwareModel, Sensors
 
 
-def _screw_nut_numeric(omega, F1, F2, band, *, mean_diameter, friction_angle, lead_angle,
-                       gear_ratio) -> np.ndarray:
-    """:func:`~cdhr_design.models.friction.screw_nut_torque` with the tanh sign, in numpy
-    (the CasADi expression costs 0.2 ms per call from Python) [N m]."""
-    h = mean_diameter / (2.0 * gear_ratio)
-    tp, tm = np.tan(friction_angle + lead_angle), np.tan(friction_angle - lead_angle)
-    fwd = -h * (F1 * tp + F2 * tm)
-    bwd = h * (F1 * tm + F2 * tp)
-    sg = np.tanh(np.asarray(omega, float) / band)
-    return sg * (fwd * (1 + sg) - bwd * (1 - sg)) / 2
+def _table(x, theta: np.ndarray, value: np.ndarray):
+    """np.interp(x, theta, value) as a CasADi expression: linear between the points,
+    constant beyond the ends (a sum of ramps)."""
+    theta, value = np.asarray(theta, float), np.asarray(value, float)
+    slopes = np.diff(value) / np.diff(theta)
+    out = value[0] + slopes[0] * (ca.fmin(ca.fmax(x, theta[0]), theta[1]) - theta[0])
+    for k in range(1, len(slopes)):
+        out += slopes[k] * (ca.fmin(ca.fmax(x, theta[k]), theta[k + 1]) - theta[k])
+    return out
 
 
 class CascadeController:
     """Discrete cascade controller (simulator protocol: ``measurements``, ``reset``,
-    ``step``); the reference is ``[q_d (n), qdot_d (n)]`` [rad, rad/s]."""
+    ``step``); the reference is ``[q_d (n), qdot_d (n)]`` [rad, rad/s].
+
+    The whole control step -- sensors, outer law, inner controllers, feed-forward,
+    clip -- is one CasADi Function (:attr:`function`), evaluated sample by sample by
+    :meth:`step` or composed with the plant over a whole run by
+    :func:`~cdhr_design.simulation.sampled.simulate_sampled`.
+    """
 
     measurements = ("chain.q", "chain.qdot", "cables.F1", "cables.F2")
 
@@ -56,6 +64,7 @@ class CascadeController:
         r = design.robot
         self.n = r.n_joints
         self.chain = chain_of(r)
+        self.jl = jacobian_for(r)
         self.sensors = Sensors(self.hw, r, 1.0 / design.rate)
         m = r.motor
         self.k_m = np.asarray(m.torque_constant, float) * np.ones(self.n)
@@ -67,24 +76,108 @@ class CascadeController:
         s = r.screw
         self._fric = None
         if r.actuator_friction == "screw_nut" and design.friction_feedforward:
-            self._fric = dict(mean_diameter=s.mean_diameter, friction_angle=s.friction_angle,
-                              lead_angle=s.lead_angle, gear_ratio=m.gear_ratio)
-        self._x0 = [np.zeros(c.order) for c in design.inner]
+            self._fric = dict(mean_diameter=ca.DM(s.mean_diameter * np.ones(self.n)),
+                              friction_angle=s.friction_angle, lead_angle=s.lead_angle,
+                              gear_ratio=ca.DM(m.gear_ratio * np.ones(self.n)))
+        self.orders = [c.order for c in design.inner]
+        self.n_inner = int(sum(self.orders))
+        #: controller state: inner-controller states, last measured angles, started flag
+        self.nz = self.n_inner + self.n + 1
+        self.function = self._build()
+        self._z0 = np.zeros(self.nz)
         self.reset()
+
+    # -- the control law as CasADi expressions ------------------------------------------
+    def _gravity(self, q):
+        d = self.design
+        grav = ca.SX.zeros(self.n)
+        if d.gravity_compensation:
+            grav = self.chain.gravity_fn(q)
+            numbers = joint_numbers(d.robot)
+            for j, (theta, torque) in d.pulleys.items():
+                i = numbers.index(j)
+                grav[i] -= _table(q[i], theta, torque)
+        return grav
+
+    def force_reference_expr(self, q, qdot, q_d):
+        """Cable force references dF_ref [N] of the outer law (3.16), CasADi.
+
+        ``outer_reading="cable"`` (default): 3.16 as printed, u = dF,
+        dF_ref = J_l^-T (g(q) - tau_pulley(q)) + K_P (q_d - q) - K_D J_l^T qdot with K_P
+        [N/rad] and K_D [N s/m]; ``"joint"``: tau = g - tau_pulley + K_P (q_d - q)
+        - K_D qdot in joint space [N m/rad, N m s/rad], dF_ref = J_l^-T tau.
+        """
+        d = self.design
+        jl = self.jl(q)
+        kp, kd = ca.DM(d.outer.K_P), ca.DM(d.outer.K_D)
+        grav = self._gravity(q)
+        if d.outer_reading == "joint":
+            return ca.solve(jl.T, grav + kp @ (q_d - q) - kd @ qdot)
+        return ca.solve(jl.T, grav) + kp @ (q_d - q) - kd @ (jl.T @ qdot)
+
+    def feedforward_expr(self, q, qdot_d, F1, F2):
+        """Motor torque feed-forward [N m] (friction and viscous terms), CasADi."""
+        omega = (self.jl(q) @ qdot_d) / ca.DM(self.n_t)
+        ff = ca.SX.zeros(self.n)
+        if self.design.velocity_feedforward:
+            ff += ca.DM(self.c_m) * omega
+        if self._fric is not None:
+            ff -= screw_nut_torque(omega, F1, F2, smoothing=self.band, **self._fric)
+        return ff
+
+    def _build(self) -> ca.Function:
+        n = self.n
+        z = ca.SX.sym("z", self.nz)
+        y = ca.SX.sym("y", 4 * n)
+        ref = ca.SX.sym("r", 2 * n)
+        w = ca.SX.sym("w", 2 * n)
+        q, qdot, F1, F2 = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:]
+        q_d, qdot_d = ref[:n], ref[n:]
+        xi, q_prev, started = z[:self.n_inner], z[self.n_inner:self.n_inner + n], z[-1]
+        q_m, qd_m = self.sensors.joint_expr(q, qdot, q_prev, started)
+        F1_m, F2_m = self.sensors.force_expr(F1, F2, w[:n], w[n:])
+        dF_ref = self.force_reference_expr(q_m, qd_m, q_d)
+        e = dF_ref - (F1_m - F2_m)
+        u, xi_next, k0 = [], [], 0
+        for i, c in enumerate(self.design.inner):
+            ui = c.D[0, 0] * e[i]
+            if c.order:
+                xk = xi[k0:k0 + c.order]
+                ui += ca.mtimes(ca.DM(c.C), xk)
+                xi_next.append(ca.mtimes(ca.DM(c.A), xk) + ca.DM(c.B[:, 0]) * e[i])
+                k0 += c.order
+            u.append(ui)
+        u = ca.vertcat(*u)
+        cmd = u * ca.DM(self.scale) + self.feedforward_expr(q_m, qdot_d, F1_m, F2_m)
+        if self.hw.current_limit:
+            cmd = ca.fmin(ca.fmax(cmd, -ca.DM(self.tau_max)), ca.DM(self.tau_max))
+        z_next = ca.vertcat(*xi_next, q_m, 1.0)
+        log = ca.vertcat(dF_ref, F1_m - F2_m, u, cmd)
+        return ca.Function("cascade_step", [z, y, ref, w], [z_next, cmd, log],
+                           ["z", "y", "r", "w"], ["z_next", "u", "log"])
+
+    # -- state, reset, numeric step --------------------------------------------------------
+    @property
+    def initial_state(self) -> np.ndarray:
+        """Controller state at the start of a run (inner states, no previous sample)."""
+        return self._z0.copy()
 
     def reset(self) -> None:
         """Inner controllers back to their initial states (zero unless :meth:`set_initial`
         was called), sensors restarted, log cleared."""
-        self.x = [x.copy() for x in self._x0]
+        self.z = self._z0.copy()
         self.sensors.reset()
         self.log: list[np.ndarray] = []
 
     def set_initial(self, errors: np.ndarray) -> None:
         """Start each inner controller (now and after every :meth:`reset`) at its steady
         state for constant errors [N]."""
+        k0 = 0
         for i, c in enumerate(self.design.inner):
             if c.order:
-                self._x0[i] = np.linalg.solve(np.eye(c.order) - c.A, c.B[:, 0] * errors[i])
+                self._z0[k0:k0 + c.order] = np.linalg.solve(np.eye(c.order) - c.A,
+                                                            c.B[:, 0] * errors[i])
+                k0 += c.order
         self.reset()
 
     def steady_command(self) -> np.ndarray:
@@ -97,63 +190,22 @@ class CascadeController:
             out.append(g)
         return np.array(out)
 
-    def force_reference(self, q: np.ndarray, qdot: np.ndarray, q_d: np.ndarray
-                        ) -> np.ndarray:
-        """Cable force references dF_ref [N] of the outer law (3.16).
-
-        ``outer_reading="cable"`` (default): 3.16 as printed, u = dF,
-        dF_ref = J_l^-T (g(q) - tau_pulley(q)) + K_P (q_d - q) - K_D J_l^T qdot with K_P
-        [N/rad] and K_D [N s/m]; ``"joint"``: tau = g - tau_pulley + K_P (q_d - q)
-        - K_D qdot in joint space [N m/rad, N m s/rad], dF_ref = J_l^-T tau.
-        """
-        d = self.design
-        jl = d.robot.cable_jacobian_matrix(q)
-        grav = np.zeros(self.n)
-        if d.gravity_compensation:
-            grav = self.chain.gravity_torque(q)
-            numbers = joint_numbers(d.robot)
-            for j, (theta, torque) in d.pulleys.items():
-                i = numbers.index(j)
-                grav[i] -= float(np.interp(q[i], theta, torque))
-        if d.outer_reading == "joint":
-            tau = grav + d.outer.K_P @ (q_d - q) - d.outer.K_D @ qdot
-            return np.linalg.solve(jl.T, tau)
-        return (np.linalg.solve(jl.T, grav) + d.outer.K_P @ (q_d - q)
-                - d.outer.K_D @ (jl.T @ qdot))
-
-    def feedforward(self, q: np.ndarray, qdot_d: np.ndarray, F1: np.ndarray,
-                    F2: np.ndarray) -> np.ndarray:
-        """Motor torque feed-forward [N m] (friction and viscous terms)."""
-        jl = self.design.robot.cable_jacobian_matrix(q)
-        omega = (jl @ qdot_d) / self.n_t
-        ff = np.zeros(self.n)
-        if self.design.velocity_feedforward:
-            ff += self.c_m * omega
-        if self._fric is not None:
-            ff -= _screw_nut_numeric(omega, F1, F2, self.band, **self._fric)
-        return ff
+    def noise(self, steps: int) -> np.ndarray:
+        """Force-sensor noise for ``steps`` samples, (steps, 2n) [N] (cables 1 then 2)."""
+        w = self.sensors.noise(steps)
+        return np.concatenate([w[:, :, 0], w[:, :, 1]], axis=1)
 
     def step(self, t: float, y: np.ndarray, reference: np.ndarray | None) -> np.ndarray:
         """Motor torque commands [N m] at sample time ``t`` [s]."""
-        n = self.n
-        q, qdot, F1, F2 = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:4 * n]
-        ref = np.zeros(2 * n) if reference is None else np.asarray(reference, float)
-        q_d, qdot_d = ref[:n], ref[n:2 * n]
-        q_m, qd_m = self.sensors.joints(q, qdot)
-        F1_m, F2_m = self.sensors.forces(F1, F2)
-        dF_ref = self.force_reference(q_m, qd_m, q_d)
-        e = dF_ref - (F1_m - F2_m)
-        u = np.zeros(n)
-        for i, c in enumerate(self.design.inner):
-            u[i] = float((c.C @ self.x[i])[0] + c.D[0, 0] * e[i]) if c.order else float(
-                c.D[0, 0] * e[i])
-            if c.order:
-                self.x[i] = c.A @ self.x[i] + c.B[:, 0] * e[i]
-        cmd = u * self.scale + self.feedforward(q_m, qdot_d, F1_m, F2_m)
-        if self.hw.current_limit:
-            cmd = np.clip(cmd, -self.tau_max, self.tau_max)
-        self.log.append(np.concatenate([[t], dF_ref, F1_m - F2_m, u, cmd]))
-        return cmd
+        ref = np.zeros(2 * self.n) if reference is None else np.asarray(reference, float)
+        z, cmd, log = self.function(self.z, y, ref, self.noise(1)[0])
+        self.z = np.asarray(z).ravel()
+        self.log.append(np.concatenate([[t], np.asarray(log).ravel()]))
+        return np.asarray(cmd).ravel()
+
+    def record(self, t: np.ndarray, logs: np.ndarray) -> None:
+        """Replace the log by the samples of a whole run (times [s], (steps, 4n) logs)."""
+        self.log = list(np.column_stack([t, logs]))
 
     def history(self) -> dict[str, np.ndarray]:
         """Logged samples: t, dF_ref, dF_measured [N], u [per mille], command [N m]."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ..params import Robot
@@ -75,14 +76,15 @@ class HardwareModel:
 
 
 class Sensors:
-    """The measurement chain of one run (stateful: noise generator, last encoder angle)."""
+    """The measurement chain of one run, as CasADi expressions (so that the whole control
+    step can be one Function) plus the noise sequence and numeric wrappers."""
 
     ADC_BITS = 16
     ADC_RANGE_V = 10.0
 
     def __init__(self, hw: HardwareModel, robot: Robot, dt: float):
         self.hw, self.dt = hw, dt
-        n = robot.n_joints
+        self.n = n = robot.n_joints
         fs = robot.force_sensors
         if fs is not None:
             self.gain = np.asarray(fs.gain, float).reshape(n, 2)
@@ -93,6 +95,14 @@ class Sensors:
             self.offset = np.zeros((n, 2))
             self.fmax = np.full((n, 2), np.inf)
         self.q_step = None if hw.encoder_bits is None else 2 * np.pi / 2**hw.encoder_bits
+        F1, F2, w = (ca.SX.sym(k, n) for k in ("F1", "F2", "w1"))
+        w2 = ca.SX.sym("w2", n)
+        self._forces_fn = ca.Function("forces", [F1, F2, w, w2],
+                                      list(self.force_expr(F1, F2, w, w2)))
+        q, qd, qp, started = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qp", n), \
+            ca.SX.sym("started")
+        self._joints_fn = ca.Function("joints", [q, qd, qp, started],
+                                      list(self.joint_expr(q, qd, qp, started)))
         self.reset()
 
     def reset(self) -> None:
@@ -100,27 +110,54 @@ class Sensors:
         self.rng = np.random.default_rng(self.hw.seed)
         self._q_prev = None
 
-    def forces(self, F1: np.ndarray, F2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measured tensions [N] of cables 1 and 2 of every joint."""
-        f = np.stack([F1, F2], axis=1)
-        if self.hw.force_adc or self.hw.force_noise_N > 0:
-            volts = (f - self.offset) / self.gain
-            if self.hw.force_noise_N > 0:
-                volts = volts + self.rng.normal(0.0, self.hw.force_noise_N, f.shape) / self.gain
-            if self.hw.force_adc:
-                lsb = 2 * self.ADC_RANGE_V / 2**self.ADC_BITS
-                volts = np.clip(np.round(volts / lsb) * lsb, -self.ADC_RANGE_V,
-                                self.ADC_RANGE_V)
-            f = volts * self.gain + self.offset
-        if self.hw.force_range:
-            f = np.clip(f, 0.0, self.fmax)
-        return f[:, 0], f[:, 1]
+    def noise(self, steps: int) -> np.ndarray:
+        """The next ``steps`` samples of force noise [N], (steps, n, 2) (cable 1, 2);
+        drawing them at once or sample by sample gives the same sequence."""
+        if self.hw.force_noise_N > 0:
+            return self.rng.normal(0.0, self.hw.force_noise_N, (steps, self.n, 2))
+        return np.zeros((steps, self.n, 2))
 
-    def joints(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measured joint angles [rad] and velocity estimate [rad/s]."""
+    def force_expr(self, F1, F2, w1, w2):
+        """Measured tensions [N] of cables 1 and 2 from the true ones and the noise [N]
+        (CasADi expressions)."""
+        out = []
+        for c, (F, w) in enumerate(((F1, w1), (F2, w2))):
+            g, o = ca.DM(self.gain[:, c]), ca.DM(self.offset[:, c])
+            f = F
+            if self.hw.force_adc or self.hw.force_noise_N > 0:
+                volts = (F - o) / g
+                if self.hw.force_noise_N > 0:
+                    volts = volts + w / g
+                if self.hw.force_adc:
+                    lsb = 2 * self.ADC_RANGE_V / 2**self.ADC_BITS
+                    volts = ca.fmin(ca.fmax(ca.floor(volts / lsb + 0.5) * lsb,
+                                            -self.ADC_RANGE_V), self.ADC_RANGE_V)
+                f = volts * g + o
+            if self.hw.force_range:
+                fmax = np.where(np.isfinite(self.fmax[:, c]), self.fmax[:, c], 1e300)
+                f = ca.fmin(ca.fmax(f, 0.0), ca.DM(fmax))
+            out.append(f)
+        return out[0], out[1]
+
+    def joint_expr(self, q, qdot, q_prev, started):
+        """Measured joint angles [rad] and velocity estimate [rad/s] from the true angles
+        and velocities, the previous measured angles and whether there was a previous
+        sample (1) or not (0) (CasADi expressions)."""
         if self.q_step is None:
             return q, qdot
-        qq = np.round(q / self.q_step) * self.q_step
-        est = np.zeros_like(qq) if self._q_prev is None else (qq - self._q_prev) / self.dt
+        qq = ca.floor(q / self.q_step + 0.5) * self.q_step
+        return qq, started * (qq - q_prev) / self.dt
+
+    def forces(self, F1: np.ndarray, F2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measured tensions [N] of cables 1 and 2 of every joint (numeric, draws noise)."""
+        w = self.noise(1)[0]
+        out = self._forces_fn(F1, F2, w[:, 0], w[:, 1])
+        return np.asarray(out[0]).ravel(), np.asarray(out[1]).ravel()
+
+    def joints(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measured joint angles [rad] and velocity estimate [rad/s] (numeric, stateful)."""
+        started = 0.0 if self._q_prev is None else 1.0
+        prev = np.zeros(self.n) if self._q_prev is None else self._q_prev
+        qq, est = (np.asarray(v).ravel() for v in self._joints_fn(q, qdot, prev, started))
         self._q_prev = qq
         return qq, est

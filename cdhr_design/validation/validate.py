@@ -178,10 +178,28 @@ def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.nda
     return free_sys.equilibrium(x, tau, free=free), tau
 
 
+ENGINES = ("rodas3", "cvodes")
+
+_CONTROLLERS: dict[tuple, CascadeController] = {}
+
+
+def _controller(design: CascadeDesign, hw: HardwareModel) -> CascadeController:
+    """The design's controller (its CasADi step function built once per design and
+    hardware model and reused: a robustness sweep runs one design on many plants)."""
+    key = (id(design), hw)
+    hit = _CONTROLLERS.get(key)
+    if hit is None or hit.design is not design:
+        if len(_CONTROLLERS) > 16:
+            _CONTROLLERS.clear()
+        hit = _CONTROLLERS[key] = CascadeController(design, hw)
+    return hit
+
+
 def validate(design: CascadeDesign, trajectory: JointTrajectory,
              requirements: ValidationRequirements | None = None, *,
              hardware: HardwareModel | None = None,
              cable_damping_time: float = CABLE_DAMPING_TIME, plant: Robot | None = None,
+             engine: str = "rodas3", substeps: int = 3,
              rtol: float = 1e-7, atol: float = 1e-9, compile_c: bool = False,
              progress=None) -> ValidationReport:
     """Simulate ``design`` following ``trajectory`` on the nonlinear model and check it.
@@ -195,19 +213,27 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     cable_damping_time : structural cable damping tau_d [s] (module docstring)
     plant : the parameter set simulated (default ``design.robot``): a robustness sample
         perturbs the plant while the controller keeps the nominal parameters
-    rtol, atol : integrator tolerances
-    compile_c : JIT-compile the integrator (a few seconds once per process; faster runs)
+    engine : ``"rodas3"`` (default): the whole run as one CasADi evaluation, fixed-step
+        RODAS3 with ``substeps`` steps per control period
+        (:func:`~cdhr_design.simulation.sampled.simulate_sampled`); ``"cvodes"``: CVODES
+        restarted at every sample with ``rtol``/``atol`` (the reference, ~10x slower)
+    substeps : RODAS3 steps per 5 ms control period
+    rtol, atol : CVODES tolerances
+    compile_c : JIT-compile the CVODES integrator (a few seconds once per process)
     progress : optional callable with the fraction simulated
 
     Raises
     ------
     ValidationError
-        If the trajectory does not fit the robot (joint count, actuator speed).  A run
-        whose integration fails (a diverging loop) is returned as a failed report whose
-        note gives the time and the solver's message.
+        If the trajectory does not fit the robot (joint count, actuator speed) or the
+        engine is unknown.  A run that diverges is returned as a failed report whose note
+        gives the time and the solver's message.
     """
+    from ..simulation.sampled import simulate_sampled
     from ..simulation.simulate import SimulationError
 
+    if engine not in ENGINES:
+        raise ValidationError(f"engine: expected one of {ENGINES}, got {engine!r}")
     req = requirements or ValidationRequirements()
     hw = hardware or HardwareModel()
     robot = design.robot
@@ -226,14 +252,25 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
                           cable_damping_time=cable_damping_time,
                           pulleys=design.pulley_tables() or None)
     x0, tau0 = rest_state(system, plant, trajectory.q_ref(0.0))
-    ctrl = CascadeController(design, hw)
+    ctrl = _controller(design, hw)
     ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
+    recorded = ["chain.q", "cables.dF", "actuator.current", "actuator.voltage"]
     try:
-        res = simulate(system, trajectory.duration, x0=x0, controller=ctrl,
-                       reference=trajectory.reference, rate=design.rate, rtol=rtol,
-                       atol=atol, progress=progress, compile_c=compile_c,
-                       outputs=["chain.q", "cables.dF", "actuator.current",
-                                "actuator.voltage"])
+        if engine == "rodas3":
+            steps = max(1, int(round(trajectory.duration * design.rate)))
+            t_k = np.arange(steps) / design.rate
+            run = simulate_sampled(
+                system, ctrl.function, trajectory.duration, x0=x0, z0=ctrl.initial_state,
+                references=np.array([trajectory.reference(tk) for tk in t_k]),
+                exogenous=ctrl.noise(steps), measurements=ctrl.measurements,
+                rate=design.rate, substeps=substeps, outputs=recorded, progress=progress)
+            res = run.result
+            ctrl.record(t_k, run.logs)
+        else:
+            res = simulate(system, trajectory.duration, x0=x0, controller=ctrl,
+                           reference=trajectory.reference, rate=design.rate, rtol=rtol,
+                           atol=atol, progress=progress, compile_c=compile_c,
+                           outputs=recorded)
     except SimulationError as exc:
         # a diverging loop makes the integrator give up: that is a failed validation
         hist = ctrl.history()
@@ -290,7 +327,9 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
              f"cable damping tau_d = {cable_damping_time:g} s",
              f"feed-forward: friction {design.friction_feedforward}, velocity "
              f"{design.velocity_feedforward}; gravity compensation "
-             f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}")
+             f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}",
+             f"engine: {engine}" + (f" ({substeps} steps per period)" if engine == "rodas3"
+                                    else f" (rtol {rtol:g})"))
     return ValidationReport(metrics=tuple(metrics), t=t, q=q, q_ref=q_ref, dF=dF,
                             dF_ref=hist["dF_ref"], current=cur, voltage=volt,
                             phases=phases, joint_names=names, hardware=hw.describe(),

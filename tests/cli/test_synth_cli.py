@@ -92,15 +92,17 @@ def test_synth_inner_default_design_files(tmp_path, capsys):
 
 
 def test_validate_exits_nonzero_for_a_bad_design_and_names_the_requirement(tmp_path, capsys):
-    """`cdhr validate` gates a design: the inner gain x10 diverges, exit 3, the JSON and
-    stderr name the failed requirement."""
+    """`cdhr validate` gates a design: the inner gain x10 goes into a voltage-limited
+    limit cycle, exit 3, the JSON and stderr name the failed requirements."""
     out = tmp_path / "v.json"
     rc = main(["validate", "--trajectory", "0:0.05:0.02:0.01", "--inner-gain", "10",
                "--json", str(out)])
     assert rc == 3
     doc = json.loads(out.read_text())
-    assert not doc["passed"] and doc["failing"] == ["closed loop bounded (run completed)"]
-    assert "validation failed: closed loop bounded" in capsys.readouterr().err
+    assert not doc["passed"] and "saturation time J5" in doc["failing"]
+    assert doc["metrics"]["saturation time J5"]["value"] > 0.2
+    err = capsys.readouterr().err
+    assert "validation failed:" in err and "saturation time J5" in err
 
 
 def test_robustness_cli_serial_two_samples(tmp_path, capsys):

@@ -27,8 +27,9 @@ def test_all_methods_agree(rig):
     s, x0 = rig
     finals = {}
     for m in METHODS:
+        # the fixed-step method's accuracy is set by its step (1/4 ms here)
         r = simulate(s, 0.15, x0=x0, inputs=_step, method=m, rate=200, rtol=1e-9,
-                     atol=1e-12)
+                     atol=1e-12, substeps=20)
         finals[m] = r.output("chain.q")[-1]
     ref = finals["cvodes"]
     moved = np.abs(ref - x0[s.component_states["chain"]][:2]).max()

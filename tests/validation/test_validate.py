@@ -59,10 +59,19 @@ def test_force_loop_tracks_the_reference_on_average(good):
 
 
 def test_inner_gain_times_ten_fails_and_names_it(design):
-    bad = validate(design.with_(inner=tuple(c.scaled(10.0) for c in design.inner)), SHORT)
+    """Ten times the inner gain: the J5 force loop goes into a limit cycle held by the
+    driver's voltage limit -- named as saturation and residual vibration; CVODES gives up
+    on the same run, which is reported as an unbounded loop."""
+    bad_design = design.with_(inner=tuple(c.scaled(10.0) for c in design.inner))
+    bad = validate(bad_design, SHORT)
     assert not bad.passed
-    assert bad.failing and bad.failing[0].name.startswith("closed loop bounded")
-    assert "stopped at t =" in bad.notes[0]
+    names = {m.name for m in bad.failing}
+    assert {"saturation time J5", "residual vibration J5"} <= names
+    assert bad.value("saturation time J5") > 0.2
+    assert bad.value("peak voltage J5") == pytest.approx(48.0, rel=1e-6)
+    ref = validate(bad_design, SHORT, engine="cvodes")
+    assert not ref.passed and ref.failing[0].name.startswith("closed loop bounded")
+    assert "stopped at t =" in ref.notes[0]
 
 
 def test_no_gravity_compensation_fails_on_position(design):
@@ -136,13 +145,50 @@ def test_pulley_pair_in_the_loop_takes_the_gravity_load(design, good):
         validate(design.with_(pulleys={5: (theta[:51], tab[:51])}), SHORT)
 
 
-def test_numeric_friction_feedforward_equals_the_model_law():
-    """The controller's numpy copy of 2.22 (tanh sign) equals the model's CasADi law."""
-    from cdhr_design.models.friction import screw_nut_torque
-    from cdhr_design.validation.cascade import _screw_nut_numeric
+def test_rodas3_engine_agrees_with_cvodes(design, good):
+    """The default engine (whole run in CasADi, fixed-step RODAS3, 3 steps per period)
+    against CVODES restarted every sample (rtol 1e-7): the tracking and force errors
+    within 1.5 % (measured <= 0.8 %), the peaks of the fast electrical signals within 3 %
+    (measured 0.1 %), the residual vibration (a few encoder steps) within 2e-5 rad, the
+    joint angles within 1e-4 rad along the run."""
+    ref = validate(design, SHORT, engine="cvodes")
+    for m in good.metrics:
+        if m.name.startswith("residual vibration"):
+            assert m.value == pytest.approx(ref.value(m.name), abs=2e-5), m.name
+        elif m.name.startswith("peak"):
+            assert m.value == pytest.approx(ref.value(m.name), rel=0.03), m.name
+        elif not m.name.startswith("saturation"):
+            assert m.value == pytest.approx(ref.value(m.name), rel=0.015), m.name
+    assert np.abs(good.q - ref.q).max() < 1e-4
 
-    geo = dict(mean_diameter=0.015, friction_angle=0.471, lead_angle=0.064, gear_ratio=212.34)
-    for w, f1, f2 in ((300.0, 250.0, 170.0), (-40.0, 190.0, 230.0), (0.2, 210.0, 210.0)):
-        ref = float(screw_nut_torque(w, f1, f2, smoothing=1.0, **geo))
-        assert _screw_nut_numeric(np.array([w]), np.array([f1]), np.array([f2]), 1.0,
-                                  **geo)[0] == pytest.approx(ref, rel=1e-12, abs=1e-15)
+
+def test_whole_run_equals_sample_by_sample(design):
+    """simulate_sampled (one CasADi evaluation of the run) and the simulator's Python loop
+    stepping the same controller Function and RODAS3 step give the same run."""
+    from cdhr_design.models import robots
+    from cdhr_design.simulation.sampled import simulate_sampled
+    from cdhr_design.simulation.simulate import simulate
+    from cdhr_design.validation.cascade import CascadeController
+
+    robot = design.robot
+    traj = JointTrajectory(np.zeros(2), np.full(2, 0.02), 0.02, 0.01, hold=0.2, rest=0.3,
+                           settle_window=0.1)
+    system = robots.build(robot, actuator="torque_mode", friction_law="karnopp",
+                          voltage_limit=True, cable_damping_time=5e-4)
+    from cdhr_design.validation.validate import rest_state
+
+    x0, _ = rest_state(system, robot, np.zeros(2))
+    ctrl = CascadeController(design, HardwareModel())
+    loop = simulate(system, traj.duration, x0=x0, controller=ctrl, reference=traj.reference,
+                    method="rodas3", substeps=2, outputs=["chain.q"])
+    log_loop = ctrl.history()["command"]
+    steps = len(loop.t) - 1
+    t_k = np.arange(steps) / design.rate
+    ctrl.reset()
+    run = simulate_sampled(system, ctrl.function, traj.duration, x0=x0,
+                           z0=ctrl.initial_state,
+                           references=np.array([traj.reference(t) for t in t_k]),
+                           exogenous=ctrl.noise(steps), measurements=ctrl.measurements,
+                           substeps=2, outputs=["chain.q"])
+    assert np.allclose(run.result.x, loop.x, rtol=1e-9, atol=1e-12)
+    assert np.allclose(run.logs[:, -2:], log_loop, rtol=1e-9, atol=1e-12)

@@ -1,0 +1,177 @@
+"""Fixed-step Rosenbrock integration of a System, as one CasADi SX expression per step.
+
+A control period of a sampled-data run (5 ms at 200 Hz) is integrated with ``substeps``
+steps of a linearly implicit Rosenbrock method: the Jacobian of the model is evaluated
+once per step, the stage equations are linear, and everything -- model, Jacobian,
+factorisation, stages -- is a single flat SX function.  No adaptive step control and no
+restart: the cost per control period is fixed, which is what makes thousands of
+closed-loop runs affordable (CVODES restarts at every sample instant, where the held
+input changes, and then creeps up from a tiny first step).
+
+The method is RODAS3 (Sandu, Verwer, Blom, Spee, Carmichael, Potra, "Benchmarking stiff
+ODE solvers for atmospheric chemistry problems II: Rosenbrock solvers", Atmospheric
+Environment 31, 1997): four stages, order 3, stiffly accurate and L-stable, so the fast
+electrical and driver modes (|lambda| ~ 1e4 1/s against h = 1 ms) are damped out instead
+of ringing, while the lightly damped cable-link modes (<= 200 rad/s, h lambda <= 0.2)
+are followed to third order.  The form (Hairer & Wanner, Solving ODEs II, IV.7) is
+
+    G = I / (h gamma) - J(x_0),   G k_i = f(x_0 + sum_j a_ij k_j) + sum_j c_ij k_j / h,
+    x_1 = x_0 + sum_i m_i k_i.
+
+Across the switches of the model (Karnopp friction's stick band, the driver's voltage
+clip) the Jacobian is that of the branch at the step's start and the order drops
+locally; :func:`~cdhr_design.simulation.simulate.simulate` with ``method="rodas3"``
+lets any run be compared with CVODES at tight tolerances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..models.system import System
+
+
+@dataclass(frozen=True)
+class RosenbrockTableau:
+    """Coefficients of a Rosenbrock method in the form of the module docstring."""
+
+    name: str
+    order: int
+    gamma: float
+    a: tuple[tuple[float, ...], ...]      # strictly lower triangular, row i: a_i1..a_i,i-1
+    c: tuple[tuple[float, ...], ...]
+    m: tuple[float, ...]
+
+    @property
+    def stages(self) -> int:
+        """Number of stages."""
+        return len(self.m)
+
+
+#: RODAS3 (Sandu et al. 1997): 4 stages, order 3, L-stable, stiffly accurate
+RODAS3 = RosenbrockTableau(
+    name="RODAS3", order=3, gamma=0.5,
+    a=((), (0.0,), (2.0, 0.0), (2.0, 0.0, 1.0)),
+    c=((), (4.0,), (1.0, -1.0), (1.0, -1.0, -8.0 / 3.0)),
+    m=(2.0, 0.0, 1.0, 1.0))
+
+
+def _lu_solver(G: ca.SX):
+    """b -> G^-1 b from one symbolic LU factorisation of G, shared by all stages.
+
+    Doolittle without pivoting, on the SX entries: structural zeros stay zeros, so the
+    factors keep the sparsity of the model (3.7k instructions per step on the two-link
+    rig against 10.6k for a dense QR).  No pivoting is safe here because
+    G = I/(h gamma) - J has large diagonal entries wherever J is stiff (J_ii << 0 for the
+    electrical and driver states) and 1/(h gamma) elsewhere; the tests compare every step
+    with CVODES.
+    """
+    n = G.shape[0]
+    a = [[G[i, j] for j in range(n)] for i in range(n)]
+    nz = [[not ca.is_equal(a[i][j], 0) for j in range(n)] for i in range(n)]
+    for k in range(n):
+        for i in range(k + 1, n):
+            if not nz[i][k]:
+                continue
+            a[i][k] = a[i][k] / a[k][k]
+            for j in range(k + 1, n):
+                if nz[k][j]:
+                    a[i][j] = a[i][j] - a[i][k] * a[k][j]
+                    nz[i][j] = True
+
+    def solve(b):
+        y = [b[i] for i in range(n)]
+        for i in range(n):
+            for j in range(i):
+                if nz[i][j]:
+                    y[i] = y[i] - a[i][j] * y[j]
+        x = [None] * n
+        for i in range(n - 1, -1, -1):
+            acc = y[i]
+            for j in range(i + 1, n):
+                if nz[i][j]:
+                    acc = acc - a[i][j] * x[j]
+            x[i] = acc / a[i][i]
+        return ca.vertcat(*x)
+
+    return solve
+
+
+def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
+                    tableau: RosenbrockTableau = RODAS3, quadratures: bool = True
+                    ) -> ca.Function:
+    """One sample period of ``system`` under a held input, by ``substeps`` fixed steps.
+
+    Parameters
+    ----------
+    system : the assembled model
+    dt : sample period [s]
+    substeps : Rosenbrock steps per period (step h = dt / substeps)
+    tableau : the method (default :data:`RODAS3`)
+    quadratures : also integrate the supplied and dissipated power (as two extra states
+        of the same method)
+
+    Returns
+    -------
+    casadi.Function
+        ``(x [nx], u [nu]) -> (x_next [nx], q [2])`` with q = (supplied, dissipated)
+        energy over the period [J] (zeros without ``quadratures``).
+    """
+    if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
+        raise ValueError(f"rosenbrock_step: dt must be > 0 and substeps a positive integer, "
+                         f"got dt={dt!r}, substeps={substeps!r}")
+    nx = system.nx
+    if quadratures:
+        z = ca.SX.sym("z", nx + 2)
+        rhs = ca.substitute(ca.vertcat(system.xdot, system.supplied, system.dissipation),
+                            system.x, z[:nx])
+    else:
+        z = ca.SX.sym("z", nx)
+        rhs = ca.substitute(system.xdot, system.x, z)
+    f = ca.Function("f", [z, system.u], [rhs])
+    jac = ca.Function("J", [z, system.u], [ca.jacobian(rhs, z)])
+    h = float(dt) / int(substeps)
+    u = ca.SX.sym("u", system.nu)
+    x0 = ca.SX.sym("x0", nx)
+    zk = ca.vertcat(x0, ca.SX.zeros(2)) if quadratures else x0
+    nz = zk.shape[0]
+    for _ in range(int(substeps)):
+        G = ca.SX.eye(nz) / (h * tableau.gamma) - jac(zk, u)
+        solve = _lu_solver(ca.densify(G))
+        ks: list[ca.SX] = []
+        fy = None
+        for i in range(tableau.stages):
+            a_i, c_i = tableau.a[i], tableau.c[i]
+            if i == 0 or any(a_i):
+                y = zk + sum((a * k for a, k in zip(a_i, ks, strict=True) if a), ca.SX.zeros(nz))
+                fy = f(y, u)
+            # (a stage with all a_ij = 0 reuses f(x_0))
+            rhs_i = fy + sum((c * k for c, k in zip(c_i, ks, strict=True) if c),
+                             ca.SX.zeros(nz)) / h
+            ks.append(solve(rhs_i))
+        zk = zk + sum((m * k for m, k in zip(tableau.m, ks, strict=True) if m), ca.SX.zeros(nz))
+    q = zk[nx:] if quadratures else ca.SX.zeros(2)
+    return ca.Function("rosenbrock_step", [x0, u], [zk[:nx], q], ["x", "u"], ["xf", "qf"])
+
+
+def stability_function(z: complex | np.ndarray, tableau: RosenbrockTableau = RODAS3):
+    """R(z) of the method for y' = lambda y, z = h lambda (|R| < 1: the step damps)."""
+    s = tableau.stages
+    z = np.asarray(z, dtype=complex)
+    A = np.zeros((s, s))
+    C = np.zeros((s, s))
+    for i in range(s):
+        A[i, :i] = tableau.a[i]
+        C[i, :i] = tableau.c[i]
+    m = np.asarray(tableau.m)
+    out = np.empty(z.shape, dtype=complex)
+    for idx, zi in np.ndenumerate(z):
+        # with h = 1, J = lambda = zi and y0 = 1: (1/gamma - zi) k_i = zi (1 + sum a k) + sum c k
+        k = np.zeros(s, dtype=complex)
+        for i in range(s):
+            k[i] = (zi * (1 + A[i, :i] @ k[:i]) + C[i, :i] @ k[:i]) / (1 / tableau.gamma - zi)
+        out[idx] = 1 + m @ k
+    return out if out.shape else complex(out)

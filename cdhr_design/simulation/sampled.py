@@ -1,0 +1,147 @@
+"""A whole sampled-data run -- plant and discrete controller -- as one CasADi evaluation.
+
+When the controller is itself a CasADi Function of (controller state, measurements,
+reference, exogenous signal), a control period is the composition
+
+    y_k = meas(x_k),  (z_k+1, u_k, log_k) = ctrl(z_k, y_k, r_k, w_k),
+    x_k+1 = Phi(x_k, u_k)  (fixed-step Rosenbrock over the period, :mod:`.rosenbrock`),
+
+and ``mapaccum`` strings the periods of a run together: the loop over samples runs in
+CasADi's virtual machine (or compiled C), not in Python.  References and exogenous
+signals (sensor noise) are computed beforehand, so a run is reproducible and identical
+to stepping the same Function sample by sample.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..models.system import System
+from .rosenbrock import rosenbrock_step
+from .simulate import SimulationError, SimulationResult, _measurement_function, make_result
+
+
+@dataclass(frozen=True, eq=False)
+class SampledRun:
+    """Result of :func:`simulate_sampled`: the plant's histories and the controller's
+    per-sample log (``logs[k]`` is what the controller computed at ``t[k]``)."""
+
+    result: SimulationResult
+    logs: np.ndarray
+    z_final: np.ndarray
+
+
+_CACHE: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
+
+
+def _period(system: System, controller: ca.Function, measurements: Sequence[str],
+            dt: float, substeps: int) -> tuple[ca.Function, ca.Function]:
+    key = (id(system), id(controller), tuple(measurements), dt, substeps)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is system:
+        return hit[1], hit[2]
+    plant = rosenbrock_step(system, dt, substeps)
+    meas = _measurement_function(system, measurements, symbolic=True)
+    nx, nz = system.nx, controller.size1_in(0)
+    s = ca.SX.sym("s", nx + nz)
+    x, z = s[:nx], s[nx:]
+    r = ca.SX.sym("r", controller.size1_in(2))
+    w = ca.SX.sym("w", controller.size1_in(3))
+    y = meas(x, ca.SX.zeros(system.nu))
+    z_next, u, log = controller(z, y, r, w)
+    x_next, q = plant(x, u)
+    period = ca.Function("period", [s, ca.vertcat(r, w)],
+                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
+    if len(_CACHE) > 64:
+        _CACHE.clear()
+    _CACHE[key] = (system, period, controller)
+    return period, controller
+
+
+def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
+                     x0: np.ndarray, z0: np.ndarray, references: np.ndarray,
+                     exogenous: np.ndarray | None = None,
+                     measurements: Sequence[str], rate: float = 200.0, substeps: int = 5,
+                     outputs: Sequence[str] | None = None,
+                     progress: Callable[[float], None] | None = None,
+                     chunks: int = 20) -> SampledRun:
+    """Simulate ``system`` under a discrete CasADi ``controller`` for ``t_final`` seconds.
+
+    Parameters
+    ----------
+    system : assembled model (inputs = the controller's commands)
+    controller : Function (z, y, r, w) -> (z_next, u, log): state, measurements (the
+        ``measurements`` outputs or states of ``system``, stacked), reference, exogenous
+        signal (e.g. sensor noise)
+    t_final : duration [s]
+    x0, z0 : initial plant and controller states
+    references : (steps, nr) reference at each sample instant t_k = k / rate
+    exogenous : (steps, nw) exogenous signal at each sample (default zeros)
+    rate : sample rate [Hz]
+    substeps : Rosenbrock steps per sample period (:func:`~.rosenbrock.rosenbrock_step`)
+    outputs : system outputs to record (default: all signals)
+    progress : called with the fraction done after each of ``chunks`` pieces of the run
+    chunks : number of pieces the run is evaluated in (progress; divergence is detected
+        at the end of a piece and the run stopped there)
+
+    Returns
+    -------
+    SampledRun
+
+    Raises
+    ------
+    SimulationError
+        If the state stops being finite (a diverging loop), naming the piece of the run.
+    ValueError
+        If an array has the wrong shape.
+    """
+    if not (t_final > 0 and rate > 0):
+        raise ValueError("t_final and rate must be positive")
+    dt = 1.0 / rate
+    steps = max(1, int(round(t_final * rate)))
+    nr, nw = controller.size1_in(2), controller.size1_in(3)
+    refs = np.asarray(references, float)
+    ex = np.zeros((steps, nw)) if exogenous is None else np.asarray(exogenous, float)
+    for name, arr, k in (("references", refs, nr), ("exogenous", ex, nw)):
+        if arr.shape != (steps, k):
+            raise ValueError(f"{name}: expected shape ({steps}, {k}) (one row per sample "
+                             f"of {t_final:g} s at {rate:g} Hz), got {arr.shape}")
+    x0 = np.asarray(x0, float).reshape(-1)
+    z0 = np.asarray(z0, float).reshape(-1)
+    if x0.size != system.nx or z0.size != controller.size1_in(0):
+        raise ValueError(f"x0/z0: expected {system.nx} and {controller.size1_in(0)} entries, "
+                         f"got {x0.size} and {z0.size}")
+    period, _ = _period(system, controller, measurements, dt, substeps)
+    nx, nu = system.nx, system.nu
+    sw = np.hstack([refs, ex]).T
+    bounds = np.unique(np.linspace(0, steps, min(chunks, steps) + 1).round().astype(int))
+    states = np.zeros((steps + 1, nx + z0.size))
+    outs = np.zeros((steps, period.size1_out(1)))
+    states[0] = np.concatenate([x0, z0])
+    start = time.perf_counter()
+    runners: dict[int, ca.Function] = {}
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        n = int(b - a)
+        runner = runners.get(n) or runners.setdefault(n, period.mapaccum(n))
+        s_hist, o_hist = runner(states[a], sw[:, a:b])
+        states[a + 1:b + 1] = np.asarray(s_hist).T
+        outs[a:b] = np.asarray(o_hist).T
+        if not np.all(np.isfinite(states[b])):
+            raise SimulationError(f"rodas3: state not finite in [{a * dt:.4g}, {b * dt:.4g}] s "
+                                  "(the loop diverged)")
+        if progress is not None:
+            progress(b / steps)
+    wall = time.perf_counter() - start
+    t = np.arange(steps + 1) * dt
+    xs = states[:, :nx]
+    us = np.vstack([outs[:, :nu], outs[-1:, :nu]])
+    qs = outs[:, nu:nu + 2]
+    names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
+        if outputs is None else list(outputs)
+    res = make_result(system, t, xs, us, qs, names, "rodas3", rate, wall)
+    return SampledRun(result=res, logs=outs[:, nu + 2:], z_final=states[-1, nx:])
