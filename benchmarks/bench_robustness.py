@@ -11,8 +11,13 @@ workers); printed are the throughput
 ratios to serial (speed-up), the Dask overhead against the local pool, a check that every
 executor gave bit-identical records, and the time projected for 1,000 samples.
 
+With ``--fn two-link`` a few samples are also run on the validator's CVODES engine (the
+engine before the fixed-step RODAS3 one) and the speed ratio and metric agreement are
+printed.
+
 Run: python benchmarks/bench_robustness.py [--samples N] [--workers W] [--dask]
-     [--fn inner|two-link|noop] [--move table-3.2|short]
+     [--fn inner|two-link|noop] [--move table-3.2|short] [--engine rodas3|cvodes]
+     [--compile] [--cvodes-baseline K]
 """
 
 from __future__ import annotations
@@ -42,50 +47,36 @@ def b11() -> control.TransferFunction:
     return 880.85 * (s + 1.6) * (s + 0.682) / ((s + 0.144) * (s**2 + 52.55 * s + 1376))
 
 
-# ----------------------------------------------------------------------------------------
-# HOOK (--fn two-link): the closed-loop validator on the two-link rig, following the
-# Table 3.2 trajectory.  ``cdhr_design.validation.validate.validate(design, trajectory)``
-# simulates ``design.robot``; if it takes a ``plant=`` robot, the sampled plant goes there
-# and the controller keeps the nominal parameters; otherwise the design is rebuilt on the
-# sample (``design.with_(robot=...)``), which is the same for the Table A.2 cable box
-# because the cascade does not use the cable parameters (it would not be for spreads on
-# the link masses: its gravity term would then follow the sample).
-# ----------------------------------------------------------------------------------------
-def two_link_sample(robot, *, design, trajectory):
+def two_link_sample(robot, *, design, trajectory, engine="rodas3", compile_c=False):
     """Validate ``design`` (a :class:`~cdhr_design.validation.design.CascadeDesign` made on
     the nominal rig) on the sampled plant ``robot`` along ``trajectory``: the validator's
     report (metrics with their limits, and the verdict)."""
-    import inspect
-
     from cdhr_design.validation.validate import validate
 
-    if "plant" in inspect.signature(validate).parameters:
-        return validate(design, trajectory, plant=robot)
-    return validate(design.with_(robot=robot), trajectory)
+    return validate(design, trajectory, plant=robot, engine=engine, compile_c=compile_c)
 
 
-def _two_link_fn(move: str = "table-3.2"):
-    """(robot, fn) for the validator hook, or None if the validator is not available.
+def _two_link_fn(move: str = "table-3.2", engine: str = "rodas3", compile_c: bool = False):
+    """(robot, fn, design, trajectory) for the closed-loop validator on the two-link rig.
 
     ``move``: ``"table-3.2"`` (0 -> pi/6 rad, 34 s simulated) or ``"short"`` (0 -> 0.1 rad,
-    the default of ``cdhr robustness``, 10 s simulated)."""
-    try:
-        from cdhr_design.validation.design import synthesised_design
-        from cdhr_design.validation.trajectory import JointTrajectory
-        from cdhr_design.validation.validate import validate  # noqa: F401
-    except ImportError as exc:
-        print(f"closed-loop validator not available ({exc}): --fn two-link skipped")
-        return None
+    the default of ``cdhr robustness``, 13 s simulated)."""
+    import numpy as np
+
+    from cdhr_design.validation.design import synthesised_design
+    from cdhr_design.validation.trajectory import JointTrajectory
+
     robot = load_robot("two_link_rig")
     t0 = time.perf_counter()
     design = synthesised_design(robot)
     print(f"two-link design synthesised in {time.perf_counter() - t0:.1f} s")
-    import numpy as np
-
     traj = (JointTrajectory.table_3_2(n=robot.n_joints) if move == "table-3.2" else
             JointTrajectory(np.zeros(2), np.full(2, 0.1), 0.02, 0.01))
-    print(f"move: {move}, {traj.duration:.1f} s simulated per sample")
-    return robot, partial(two_link_sample, design=design, trajectory=traj)
+    print(f"move: {move}, {traj.duration:.1f} s simulated per sample, engine {engine}"
+          f"{' (compiled)' if compile_c else ''}")
+    fn = partial(two_link_sample, design=design, trajectory=traj, engine=engine,
+                 compile_c=compile_c)
+    return robot, fn, design, traj
 
 
 def noop_sample(robot) -> dict:
@@ -139,12 +130,17 @@ def main() -> None:
     parser.add_argument("--dask", action="store_true", help="also a Dask LocalCluster")
     parser.add_argument("--move", choices=("table-3.2", "short"), default="table-3.2",
                         help="--fn two-link: the trajectory validated per sample")
+    parser.add_argument("--engine", choices=("rodas3", "cvodes"), default="rodas3",
+                        help="--fn two-link: the validator's integrator")
+    parser.add_argument("--compile", action="store_true",
+                        help="--fn two-link: JIT-compile the run (once per worker)")
+    parser.add_argument("--cvodes-baseline", type=int, default=3, metavar="K",
+                        help="--fn two-link: also time K serial samples on the CVODES "
+                        "engine (the validator before the fixed-step engine); 0: skip")
+
     args = parser.parse_args()
     if args.fn == "two-link":
-        got = _two_link_fn(args.move)
-        if got is None:
-            return
-        robot, fn = got
+        robot, fn, design, traj = _two_link_fn(args.move, args.engine, args.compile)
     elif args.fn == "noop":
         robot, fn = load_robot("planar6_ansaldo"), noop_sample
     else:
@@ -194,6 +190,19 @@ def main() -> None:
           f"cores on average ({1e3 * kids / args.samples:.1f} ms CPU per sample, start-up "
           "imports included); the speed-up is bounded by the cores the machine gives")
     print(f"bit-identical records across executors: {'yes' if identical else 'NO'}")
+    if args.fn == "two-link" and args.cvodes_baseline > 0 and args.engine != "cvodes":
+        base_fn = partial(two_link_sample, design=design, trajectory=traj, engine="cvodes")
+        cv, wall_cv, _ = _timed(robot, base_fn, args.cvodes_baseline, args.seed,
+                                executor="serial")
+        ms_cv = 1e3 * wall_cv / cv.n
+        ms_new = 1e3 * wall / ser.n
+        agree = max(abs(a - b) / max(abs(b), 1e-12)
+                    for k in cv.metrics if k.startswith(("e_q", "e_dF"))
+                    for a, b in zip(ser.metrics[k][:cv.n], cv.metrics[k], strict=True))
+        print(f"baseline CVODES engine (serial, {cv.n} samples): {ms_cv:.0f} ms/sample; "
+              f"{args.engine}{' compiled' if args.compile else ''}: {ms_new:.0f} ms/sample "
+              f"= {ms_cv / ms_new:.1f}x faster; largest relative difference in the e_q/e_dF "
+              f"metrics of the same samples {100 * agree:.2f} %")
     # projection: start-up (time to the first result) + 1000 samples at the steady rate
     print(f"pass rate {100 * ser.pass_rate:.1f} %; projected 1000 samples: local pool "
           f"{(first_l[0] + 1000 / steady_l) / 60:.1f} min, serial "

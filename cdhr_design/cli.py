@@ -416,13 +416,21 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_robustness(args) -> int:
+    import shutil
     from functools import partial
 
     from .validation.robustness import robustness
     from .validation.validate import validation_sample
 
     robot, traj, design, hw = _run_setup(args, "0:0.1:0.02:0.01")
-    fn = partial(validation_sample, design=design, trajectory=traj, hardware=hw)
+    # compiling the run costs ~4 s once per worker and saves 0.2-0.5 s per sample
+    compile_c = {"yes": True, "no": False}.get(args.compile, args.samples >= 40)
+    if compile_c and shutil.which("gcc") is None:
+        if args.compile == "yes":
+            raise ParameterError("--compile yes: no C compiler (gcc) on PATH")
+        compile_c = False
+    fn = partial(validation_sample, design=design, trajectory=traj, hardware=hw,
+                 compile_c=compile_c)
     try:
         res = robustness(robot, fn, args.samples, args.seed, executor=args.executor,
                          workers=args.workers, scheduler=args.scheduler, progress=True)
@@ -579,6 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
     pb.add_argument("--executor", choices=["local", "dask", "serial"], default="local")
     pb.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786)")
     pb.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    pb.add_argument("--compile", choices=["auto", "yes", "no"], default="auto",
+                    help="JIT-compile the closed-loop run once per worker (auto: from 40 "
+                    "samples, if gcc is there)")
     pb.add_argument("--json", help="summary as JSON")
     pb.add_argument("--plot", help="directory for the histograms")
     pb.set_defaults(func=_cmd_robustness)

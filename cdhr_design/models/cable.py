@@ -30,6 +30,17 @@ def _n(x, n):
     return ca.DM(np.broadcast_to(np.asarray(x, dtype=float), (n,)))
 
 
+def _parameters(*values) -> ca.SX | None:
+    """The symbolic ones among the material parameters (None if all are numbers)."""
+    syms = [v for v in values if isinstance(v, ca.SX)]
+    return ca.vertcat(*syms) if syms else None
+
+
+def _finite(v) -> bool:
+    """A finite number, or a CasADi symbol (a parameter, taken as finite)."""
+    return isinstance(v, ca.SX | ca.MX) or bool(np.isfinite(v))
+
+
 def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
                K3: float = 0.0, c3: float = 1.0, kind: str = "four_element",
                damping_time: float = 0.0, name: str = "cables") -> Component:
@@ -76,7 +87,7 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
     va = ca.SX.sym(f"{name}_va", n)   # received at the actuator end: +v_a
     vj = ca.SX.sym(f"{name}_vj", n)   # received at the joint end: -v_j
     strain_rate = (va + vj) / lc      # elongation rate of cable 1, (v_a - v_j) / l_c
-    a = K1 * (c2 + c3) / (c2 * c3) if np.isfinite(c2) else K1 / c3
+    a = K1 * (c2 + c3) / (c2 * c3) if _finite(c2) else K1 / c3
     b, e = K3 / c3, K1 / c3
     if kind == "rigid":
         dF = ca.SX.sym(f"{name}_dF", n)
@@ -93,7 +104,8 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
         dq = ca.SX.sym(f"{name}_dq", n)
         dF = K1 * dq + 2 * f_d
         return component(
-            name, states=dq, state_names=[f"dq[{i}]" for i in range(n)],
+            name, parameters=_parameters(K1, c2, K3, c3), states=dq,
+            state_names=[f"dq[{i}]" for i in range(n)],
             state_derivative=2 * strain_rate, energy=ca.sum1(lc * K1 * dq**2 / 4),
             dissipation=p_d,
             ports=_flow_ports(va, vj, dF),
@@ -104,10 +116,10 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
         q2 = ca.SX.sym(f"{name}_dq2", n)
         dq1 = -a * q1 + b * q2 + 2 * strain_rate
         dq2 = e * q1 - b * q2
-        creep = ca.sum1(lc * (K1 * q1)**2 / (2 * c2)) if np.isfinite(c2) else ca.SX(0)
+        creep = ca.sum1(lc * (K1 * q1)**2 / (2 * c2)) if _finite(c2) else ca.SX(0)
         dF = K1 * q1 + 2 * f_d
         return component(
-            name, states=ca.vertcat(q1, q2),
+            name, parameters=_parameters(K1, c2, K3, c3), states=ca.vertcat(q1, q2),
             state_names=[f"dq1[{i}]" for i in range(n)] + [f"dq2[{i}]" for i in range(n)],
             state_derivative=ca.vertcat(dq1, dq2),
             energy=ca.sum1(lc * (K1 * q1**2 + K3 * q2**2) / 4),
@@ -120,12 +132,12 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
     qc1, qc2, qc12, qc22 = s
     d = [-a * qc1 + b * qc2 + strain_rate, e * qc1 - b * qc2,
          -a * qc12 + b * qc22 - strain_rate, e * qc12 - b * qc22]
-    creep = ca.sum1(lc * ((K1 * qc1)**2 + (K1 * qc12)**2) / c2) if np.isfinite(c2) \
+    creep = ca.sum1(lc * ((K1 * qc1)**2 + (K1 * qc12)**2) / c2) if _finite(c2) \
         else ca.SX(0)
     f1, f2 = K1 * qc1 + f_d, K1 * qc12 - f_d
     dF = f1 - f2
     return component(
-        name, states=ca.vertcat(*s),
+        name, parameters=_parameters(K1, c2, K3, c3), states=ca.vertcat(*s),
         state_names=[f"{tag}[{i}]" for tag in ("q_c1", "q_c2", "q_c12", "q_c22")
                      for i in range(n)],
         state_derivative=ca.vertcat(*d),

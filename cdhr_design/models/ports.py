@@ -102,6 +102,7 @@ class Component:
     signal_inputs: tuple[tuple[str, ca.SX], ...] = ()
     signals: tuple[tuple[str, ca.SX], ...] = ()
     description: str = ""
+    parameters: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
 
     def port(self, name: str) -> Port:
         """The port called ``name``."""
@@ -149,8 +150,11 @@ def component(name: str, *, states: ca.SX | None = None, state_names: Sequence[s
               supplied: ca.SX | float = 0.0,
               signal_inputs: Iterable[tuple[str, ca.SX]] = (),
               signals: Iterable[tuple[str, ca.SX]] = (),
-              description: str = "") -> Component:
+              description: str = "", parameters: ca.SX | None = None) -> Component:
     """Declare a component and check its consistency.
+
+    ``parameters`` are symbols the expressions may depend on besides the component's own
+    variables (model parameters left symbolic, e.g. a cable material to be sampled).
 
     Raises
     ------
@@ -168,7 +172,8 @@ def component(name: str, *, states: ca.SX | None = None, state_names: Sequence[s
         energy=ca.SX(energy), dissipation=ca.SX(dissipation), ports=ports, inputs=inputs,
         input_names=tuple(input_names), supplied=ca.SX(supplied),
         signal_inputs=tuple(signal_inputs), signals=tuple(signals),
-        description=description)
+        description=description,
+        parameters=ca.SX(0, 1) if parameters is None else parameters)
     if "." in name or not name:
         raise AssemblyError(f"component name {name!r} must be non-empty without '.'")
     if len(comp.state_names) != states.numel() or xdot.numel() != states.numel():
@@ -190,7 +195,8 @@ def component(name: str, *, states: ca.SX | None = None, state_names: Sequence[s
     free = ca.vertcat(*[ca.vec(s) for s in comp.symbols()])
     exprs = [xdot, comp.energy, comp.dissipation, comp.supplied]
     exprs += [p.returned for p in ports] + [s for _, s in comp.signals]
-    allowed = set(_symbol_names(free))
+    allowed = set(_symbol_names(free)) | set(_symbol_names(ca.symvar(ca.vec(
+        comp.parameters))) if comp.parameters.numel() else [])
     for e in exprs:
         extra = set(_symbol_names(ca.symvar(ca.vec(e)))) - allowed
         if extra:

@@ -16,9 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ..params import Robot, load_robot
+from ..params.schema import fingerprint
 from . import actuator as act
 from . import cable as cab
 from . import friction as fri
@@ -64,6 +66,11 @@ class ModelOptions:
     pulleys : mapping or None
         Gravity-compensating pulley pairs: joint index (0-based) -> (theta [rad], torque
         [N m]) tables (:func:`~cdhr_design.models.pulleys.pulley_component`).
+    symbolic_cable : bool
+        Leave the cable material K1, c2, K3, c3 as a CasADi symbol (``meta["parameters"]``,
+        names in ``meta["parameter_names"]``): one model serves every sample of a
+        Table A.2 sweep.  Such a System has free symbols; use it through tools that take
+        the parameters as an input (:func:`~cdhr_design.simulation.sampled.simulate_sampled`).
     """
 
     cable: str = "four_element"
@@ -76,19 +83,14 @@ class ModelOptions:
     voltage_limit: bool = False
     cable_damping_time: float = 0.0
     pulleys: dict | None = None
+    symbolic_cable: bool = False
 
 
 _CHAINS: dict[bytes, Chain] = {}
 
 
 def _chain_key(robot: Robot) -> bytes:
-    parts = []
-    for group in (robot.kinematics, robot.links):
-        for name, value in sorted(vars(group).items()):
-            parts.append(f"{name}{np.shape(value)}".encode())
-            parts.append(repr(value).encode() if value is None or isinstance(value, str)
-                         else np.asarray(value, dtype=float).tobytes())
-    return b"|".join(parts)
+    return fingerprint(robot.kinematics) + b"#" + fingerprint(robot.links)
 
 
 def chain_of(robot: Robot) -> Chain:
@@ -180,9 +182,18 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
                      voltage_limit=robot.driver.voltage_max
                      if opts.voltage_limit and kind == "torque_mode" else None)
     mat = robot.cable_material
+    material = [mat.K1, mat.c2, mat.K3, mat.c3]
+    params = None
+    if opts.symbolic_cable:
+        if not all(np.isfinite(v) for v in material):
+            raise ValueError(f"symbolic_cable: robot {robot.name!r} has a non-finite cable "
+                             f"parameter (K1, c2, K3, c3 = {material}); the symbolic model "
+                             "needs the four-element material")
+        params = ca.SX.sym("cable_material", 4)
+        material = [params[k] for k in range(4)]
     c = cab.cable_pair(n, length=robot.cables.length, preload=robot.cables.preload,
-                       K1=mat.K1, c2=mat.c2, K3=mat.K3, c3=mat.c3, kind=opts.cable,
-                       damping_time=opts.cable_damping_time)
+                       K1=material[0], c2=material[1], K3=material[2], c3=material[3],
+                       kind=opts.cable, damping_time=opts.cable_damping_time)
     rotor = act.reflected_inertia(robot.motor_inertia, nt) if kind == "dc_motor_rigid" \
         else None
     chain = chain_of(robot)
@@ -222,6 +233,10 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
         bonds.append(("cables.joint", "chain.cables"))
     sys_ = assemble(robot.name, comps, bonds=bonds, links=links)
     sys_.meta.update(robot=robot, options=opts, n_joints=n, chain=chain)
+    if params is not None:
+        sys_.meta["parameters"] = params
+        sys_.meta["parameter_names"] = tuple(f"cable_material.{k}"
+                                             for k in ("K1", "c2", "K3", "c3"))
     return sys_
 
 

@@ -253,3 +253,24 @@ class Robot:
             return np.diag(self.routing.radius)
         q = np.zeros(n) if q is None else np.asarray(q, dtype=float)
         return np.tril(self.routing.coupling * np.cos(q)[None, :])
+
+
+def fingerprint(obj, skip: tuple[str, ...] = (), _prefix: str = "") -> bytes:
+    """Exact byte key of a parameter set (or one of its groups): every field's name,
+    shape and value bits, recursively; fields named in ``skip`` as ``"group.field"`` are
+    left out.  Two sets with the same fingerprint build the same model (used to share
+    models between robustness samples)."""
+    parts = []
+    for f in fields(obj):
+        name = f"{_prefix}{f.name}"
+        if name in skip:
+            continue
+        value = getattr(obj, f.name)
+        if hasattr(value, "__dataclass_fields__"):
+            parts.append(name.encode() + b"{" + fingerprint(value, skip, name + ".") + b"}")
+        elif value is None or isinstance(value, str | tuple):
+            parts.append(f"{name}={value!r}".encode())
+        else:
+            arr = np.asarray(value, dtype=float)
+            parts.append(f"{name}{arr.shape}=".encode() + arr.tobytes())
+    return b"|".join(parts)

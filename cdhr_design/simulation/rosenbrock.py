@@ -118,7 +118,8 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     -------
     casadi.Function
         ``(x [nx], u [nu]) -> (x_next [nx], q [2])`` with q = (supplied, dissipated)
-        energy over the period [J] (zeros without ``quadratures``).
+        energy over the period [J] (zeros without ``quadratures``); a system with symbolic
+        parameters (``meta["parameters"]``) gets them as a third input ``p``.
     """
     if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
         raise ValueError(f"rosenbrock_step: dt must be > 0 and substeps a positive integer, "
@@ -131,15 +132,17 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     else:
         z = ca.SX.sym("z", nx)
         rhs = ca.substitute(system.xdot, system.x, z)
-    f = ca.Function("f", [z, system.u], [rhs])
-    jac = ca.Function("J", [z, system.u], [ca.jacobian(rhs, z)])
+    params = system.meta.get("parameters")
+    pin = [] if params is None else [params]
+    f = ca.Function("f", [z, system.u, *pin], [rhs])
+    jac = ca.Function("J", [z, system.u, *pin], [ca.jacobian(rhs, z)])
     h = float(dt) / int(substeps)
     u = ca.SX.sym("u", system.nu)
     x0 = ca.SX.sym("x0", nx)
     zk = ca.vertcat(x0, ca.SX.zeros(2)) if quadratures else x0
     nz = zk.shape[0]
     for _ in range(int(substeps)):
-        G = ca.SX.eye(nz) / (h * tableau.gamma) - jac(zk, u)
+        G = ca.SX.eye(nz) / (h * tableau.gamma) - jac(zk, u, *pin)
         solve = _lu_solver(ca.densify(G))
         ks: list[ca.SX] = []
         fy = None
@@ -147,14 +150,16 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
             a_i, c_i = tableau.a[i], tableau.c[i]
             if i == 0 or any(a_i):
                 y = zk + sum((a * k for a, k in zip(a_i, ks, strict=True) if a), ca.SX.zeros(nz))
-                fy = f(y, u)
+                fy = f(y, u, *pin)
             # (a stage with all a_ij = 0 reuses f(x_0))
             rhs_i = fy + sum((c * k for c, k in zip(c_i, ks, strict=True) if c),
                              ca.SX.zeros(nz)) / h
             ks.append(solve(rhs_i))
         zk = zk + sum((m * k for m, k in zip(tableau.m, ks, strict=True) if m), ca.SX.zeros(nz))
     q = zk[nx:] if quadratures else ca.SX.zeros(2)
-    return ca.Function("rosenbrock_step", [x0, u], [zk[:nx], q], ["x", "u"], ["xf", "qf"])
+    xf, q = ca.cse([zk[:nx], q])     # common subexpressions: ~25 % fewer instructions
+    return ca.Function("rosenbrock_step", [x0, u, *pin], [xf, q],
+                       ["x", "u"] + (["p"] if pin else []), ["xf", "qf"])
 
 
 def stability_function(z: complex | np.ndarray, tableau: RosenbrockTableau = RODAS3):

@@ -40,27 +40,35 @@ _CACHE: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
 
 
 def _period(system: System, controller: ca.Function, measurements: Sequence[str],
-            dt: float, substeps: int) -> tuple[ca.Function, ca.Function]:
-    key = (id(system), id(controller), tuple(measurements), dt, substeps)
+            dt: float, substeps: int, compile_c: bool = False) -> ca.Function:
+    """(plant and controller state, [reference; exogenous; parameters]) -> (next state,
+    [u; energies; log]) for one control period; cached per system and controller."""
+    key = (id(system), id(controller), tuple(measurements), dt, substeps, compile_c)
     hit = _CACHE.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1], hit[2]
+    if hit is not None and hit[0] is system and hit[1] is controller:
+        return hit[2]
     plant = rosenbrock_step(system, dt, substeps)
     meas = _measurement_function(system, measurements, symbolic=True)
+    params = system.meta.get("parameters")
+    p = ca.SX.sym("p", 0 if params is None else params.numel())
+    pin = [] if params is None else [p]
     nx, nz = system.nx, controller.size1_in(0)
     s = ca.SX.sym("s", nx + nz)
     x, z = s[:nx], s[nx:]
     r = ca.SX.sym("r", controller.size1_in(2))
     w = ca.SX.sym("w", controller.size1_in(3))
-    y = meas(x, ca.SX.zeros(system.nu))
+    y = meas(x, ca.SX.zeros(system.nu), *pin)
     z_next, u, log = controller(z, y, r, w)
-    x_next, q = plant(x, u)
-    period = ca.Function("period", [s, ca.vertcat(r, w)],
-                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
+    x_next, q = plant(x, u, *pin)
+    opts = {}
+    if compile_c:
+        opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
+    period = ca.Function("period", [s, ca.vertcat(r, w, p)],
+                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)], opts)
     if len(_CACHE) > 64:
         _CACHE.clear()
-    _CACHE[key] = (system, period, controller)
-    return period, controller
+    _CACHE[key] = (system, controller, period)
+    return period
 
 
 def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
@@ -69,7 +77,8 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
                      measurements: Sequence[str], rate: float = 200.0, substeps: int = 5,
                      outputs: Sequence[str] | None = None,
                      progress: Callable[[float], None] | None = None,
-                     chunks: int = 20) -> SampledRun:
+                     chunks: int = 20, parameters: np.ndarray | None = None,
+                     compile_c: bool = False) -> SampledRun:
     """Simulate ``system`` under a discrete CasADi ``controller`` for ``t_final`` seconds.
 
     Parameters
@@ -88,6 +97,11 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     progress : called with the fraction done after each of ``chunks`` pieces of the run
     chunks : number of pieces the run is evaluated in (progress; divergence is detected
         at the end of a piece and the run stopped there)
+    parameters : values of the system's symbolic parameters (``meta["parameters"]``, e.g.
+        :func:`~cdhr_design.models.robots.build` with ``symbolic_cable``)
+    compile_c : JIT-compile the period function through the system's C compiler (about
+        4 s once per system and controller, then ~10x faster runs: worth it when one
+        symbolic-parameter model serves many runs)
 
     Returns
     -------
@@ -116,9 +130,15 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     if x0.size != system.nx or z0.size != controller.size1_in(0):
         raise ValueError(f"x0/z0: expected {system.nx} and {controller.size1_in(0)} entries, "
                          f"got {x0.size} and {z0.size}")
-    period, _ = _period(system, controller, measurements, dt, substeps)
+    params = system.meta.get("parameters")
+    n_p = 0 if params is None else params.numel()
+    pv = np.zeros(0) if parameters is None else np.asarray(parameters, float).reshape(-1)
+    if pv.size != n_p:
+        raise ValueError(f"parameters: system {system.name!r} has {n_p} symbolic "
+                         f"parameters, got {pv.size} values")
+    period = _period(system, controller, measurements, dt, substeps, compile_c)
     nx, nu = system.nx, system.nu
-    sw = np.hstack([refs, ex]).T
+    sw = np.hstack([refs, ex, np.tile(pv, (steps, 1))]).T
     bounds = np.unique(np.linspace(0, steps, min(chunks, steps) + 1).round().astype(int))
     states = np.zeros((steps + 1, nx + z0.size))
     outs = np.zeros((steps, period.size1_out(1)))
@@ -143,5 +163,6 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     qs = outs[:, nu:nu + 2]
     names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
         if outputs is None else list(outputs)
-    res = make_result(system, t, xs, us, qs, names, "rodas3", rate, wall)
+    res = make_result(system, t, xs, us, qs, names, "rodas3", rate, wall,
+                      parameters=pv if n_p else None)
     return SampledRun(result=res, logs=outs[:, nu + 2:], z_final=states[-1, nx:])

@@ -221,10 +221,10 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
 
 def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
                 qs: np.ndarray, names: Sequence[str], method: str, rate: float,
-                wall: float) -> SimulationResult:
+                wall: float, parameters: np.ndarray | None = None) -> SimulationResult:
     """A :class:`SimulationResult` from the state and input histories and the per-sample
     (supplied, dissipated) energies ``qs`` [J]: evaluates the outputs ``names`` and the
-    stored energy.
+    stored energy (with the values ``parameters`` of a system's symbolic parameters).
 
     Raises
     ------
@@ -235,14 +235,26 @@ def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
     if not np.all(np.isfinite(xs)):
         bad = int(np.argmax(~np.all(np.isfinite(xs), axis=1)))
         raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s")
-    yfun = system.output_function(list(names))
-    ymat = np.asarray(yfun.map(steps + 1)(xs.T, us.T)).T
+    params = system.meta.get("parameters")
+    if params is None:
+        yfun = system.output_function(list(names))
+        hfun = system.energy_function
+        pin: list = []
+    else:
+        if parameters is None:
+            raise ValueError(f"system {system.name!r} has symbolic parameters: give their "
+                             "values")
+        expr = ca.vertcat(*[ca.vec(system.outputs[n]) for n in names])
+        yfun = ca.Function("y", [system.x, system.u, params], [expr])
+        hfun = ca.Function("H", [system.x, params], [system.energy])
+        pin = [np.asarray(parameters, float)]
+    ymat = np.asarray(yfun.map(steps + 1)(xs.T, us.T, *pin)).T
     recorded, col = {}, 0
     for n in names:
         k = int(system.outputs[n].numel())
         recorded[n] = ymat[:, col:col + k]
         col += k
-    energy = np.asarray(system.energy_function.map(steps + 1)(xs.T)).ravel()
+    energy = np.asarray(hfun.map(steps + 1)(xs.T, *pin)).ravel()
     return SimulationResult(system_name=system.name, t=t, x=xs, u=us, outputs=recorded,
                             state_names=system.state_names, input_names=system.input_names,
                             method=method, rate=rate, wall_time=wall, energy=energy,
@@ -262,9 +274,12 @@ def _measurement_function(system: System, names: Sequence[str], symbolic: bool =
         else:
             raise KeyError(f"controller measurement {n!r} is neither an output nor a state "
                            f"of {system.name!r}")
-    fun = ca.Function("meas", [system.x, system.u], [ca.vertcat(*exprs)])
+    params = system.meta.get("parameters")
     if symbolic:
-        return fun
+        # (x, u[, p]): a system with symbolic parameters takes them as a third input
+        pin = [] if params is None else [params]
+        return ca.Function("meas", [system.x, system.u, *pin], [ca.vertcat(*exprs)])
+    fun = ca.Function("meas", [system.x, system.u], [ca.vertcat(*exprs)])
     return lambda x, u: np.asarray(fun(x, u)).ravel()
 
 

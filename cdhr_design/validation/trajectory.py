@@ -112,6 +112,22 @@ class JointTrajectory:
         s, ds = self._s(t)
         return np.concatenate([self.q0 + s * (self.q1 - self.q0), ds * (self.q1 - self.q0)])
 
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`reference` at every time of ``t`` [s], (len(t), 2n), vectorised."""
+        t = np.asarray(t, float).reshape(-1)
+        tau = t - self.hold
+        ta, tc, v, a, dist = self._ta, self._tc, self._vpk, self.amax, self._dist
+        if dist == 0:
+            return np.tile(np.concatenate([self.q0, 0 * self.q0]), (t.size, 1))
+        r = 2 * ta + tc - tau
+        pos = np.select([tau <= 0, tau < ta, tau < ta + tc, tau < 2 * ta + tc],
+                        [0.0, 0.5 * a * tau**2, 0.5 * a * ta**2 + v * (tau - ta),
+                         dist - 0.5 * a * r**2], dist)
+        vel = np.select([tau <= 0, tau < ta, tau < ta + tc, tau < 2 * ta + tc],
+                        [0.0, a * tau, v, a * r], 0.0)
+        dq = self.q1 - self.q0
+        return np.hstack([self.q0 + np.outer(pos / dist, dq), np.outer(vel / dist, dq)])
+
     def phases(self, t: np.ndarray) -> dict[str, np.ndarray]:
         """Boolean masks over ``t`` [s]: acceleration (speeding up or slowing down),
         constant velocity, rest (after the move) and hold (before)."""

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..models import robots
 from ..params import Robot
+from ..params.schema import fingerprint
 from ..simulation import simulate
 from .cascade import CascadeController
 from .design import CascadeDesign, joint_numbers
@@ -180,15 +181,52 @@ def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.nda
 
 ENGINES = ("rodas3", "cvodes")
 
+_MODELS: dict[bytes, object] = {}
+_MATERIAL = ("cable_material.K1", "cable_material.c2", "cable_material.K3",
+             "cable_material.c3")
+
+
+def plant_model(plant: Robot, *, voltage_limit: bool, cable_damping_time: float,
+                pulleys: dict | None, symbolic: bool = True):
+    """The validator's model of ``plant`` (torque-mode drivers, Karnopp screw-nut
+    friction, four-element cables with the dashpot, pulleys) and the values of its
+    symbolic parameters.
+
+    With ``symbolic`` (and a finite four-element material) the cable material K1, c2,
+    K3, c3 is left symbolic and the model is shared by every plant that differs only in
+    it -- the Table A.2 sweep builds (and, compiled, compiles) one model; returns
+    (System, [K1, c2, K3, c3]).  Otherwise (numeric System, None).
+    """
+    kw = dict(actuator="torque_mode", friction_law="karnopp", voltage_limit=voltage_limit,
+              cable_damping_time=cable_damping_time, pulleys=pulleys)
+    mat = plant.cable_material
+    values = np.array([mat.K1, mat.c2, mat.K3, mat.c3], dtype=float)
+    if not (symbolic and np.all(np.isfinite(values))):
+        return robots.build(plant, **kw), None
+    key = fingerprint(plant, skip=_MATERIAL) + repr((voltage_limit, cable_damping_time)).encode()
+    for j, (theta, torque) in sorted((pulleys or {}).items()):
+        key += f"|pulley{j}".encode() + np.asarray(theta, float).tobytes() + \
+            np.asarray(torque, float).tobytes()
+    hit = _MODELS.get(key)
+    if hit is None:
+        if len(_MODELS) > 8:
+            _MODELS.clear()
+        hit = _MODELS[key] = robots.build(plant, symbolic_cable=True, **kw)
+    return hit, values
+
 _CONTROLLERS: dict[tuple, CascadeController] = {}
 
 
 def _controller(design: CascadeDesign, hw: HardwareModel) -> CascadeController:
     """The design's controller (its CasADi step function built once per design and
     hardware model and reused: a robustness sweep runs one design on many plants)."""
-    key = (id(design), hw)
+    import hashlib
+    import pickle
+
+    # by content: a process pool or Dask worker receives a new copy of the design per task
+    key = (hashlib.sha1(pickle.dumps(design, protocol=5)).hexdigest(), hw)
     hit = _CONTROLLERS.get(key)
-    if hit is None or hit.design is not design:
+    if hit is None:
         if len(_CONTROLLERS) > 16:
             _CONTROLLERS.clear()
         hit = _CONTROLLERS[key] = CascadeController(design, hw)
@@ -219,7 +257,8 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
         restarted at every sample with ``rtol``/``atol`` (the reference, ~10x slower)
     substeps : RODAS3 steps per 5 ms control period
     rtol, atol : CVODES tolerances
-    compile_c : JIT-compile the CVODES integrator (a few seconds once per process)
+    compile_c : JIT-compile the run (rodas3: ~4 s once per process and plant structure,
+        then ~10x faster runs -- for sweeps; cvodes: the integrator)
     progress : optional callable with the fraction simulated
 
     Raises
@@ -247,10 +286,10 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     if plant.n_joints != n:
         raise ValidationError(f"plant {plant.name} has {plant.n_joints} joints, the design "
                               f"{n}")
-    system = robots.build(plant, actuator="torque_mode", friction_law="karnopp",
-                          voltage_limit=hw.voltage_limit,
-                          cable_damping_time=cable_damping_time,
-                          pulleys=design.pulley_tables() or None)
+    system, pvals = plant_model(plant, voltage_limit=hw.voltage_limit,
+                                cable_damping_time=cable_damping_time,
+                                pulleys=design.pulley_tables() or None,
+                                symbolic=engine == "rodas3")
     x0, tau0 = rest_state(system, plant, trajectory.q_ref(0.0))
     ctrl = _controller(design, hw)
     ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
@@ -261,9 +300,10 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
             t_k = np.arange(steps) / design.rate
             run = simulate_sampled(
                 system, ctrl.function, trajectory.duration, x0=x0, z0=ctrl.initial_state,
-                references=np.array([trajectory.reference(tk) for tk in t_k]),
+                references=trajectory.samples(t_k),
                 exogenous=ctrl.noise(steps), measurements=ctrl.measurements,
-                rate=design.rate, substeps=substeps, outputs=recorded, progress=progress)
+                rate=design.rate, substeps=substeps, outputs=recorded, progress=progress,
+                parameters=pvals, compile_c=compile_c)
             res = run.result
             ctrl.record(t_k, run.logs)
         else:
@@ -286,7 +326,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     hist = ctrl.history()
     t = res.t[:-1]
     q = res.outputs["chain.q"][:-1]
-    q_ref = np.array([trajectory.q_ref(tk) for tk in t])
+    q_ref = trajectory.samples(t)[:, :n]
     dF = res.outputs["cables.dF"][:-1]
     cur = res.outputs["actuator.current"][:-1]
     volt = res.outputs["actuator.voltage"][:-1]

@@ -192,3 +192,40 @@ def test_whole_run_equals_sample_by_sample(design):
                            substeps=2, outputs=["chain.q"])
     assert np.allclose(run.result.x, loop.x, rtol=1e-9, atol=1e-12)
     assert np.allclose(run.logs[:, -2:], log_loop, rtol=1e-9, atol=1e-12)
+
+
+def test_vectorised_reference_equals_the_pointwise_one():
+    """JointTrajectory.samples (used for whole runs) is reference(t) at every t, across
+    all phases, and the trapezoid reaches q1 with zero velocity."""
+    for traj in (JointTrajectory.table_3_2(), SHORT):
+        t = np.arange(0.0, traj.duration, 1e-3)
+        pointwise = np.array([traj.reference(tk) for tk in t])
+        assert np.array_equal(traj.samples(t), pointwise)
+        end = traj.samples([traj.duration])[0]
+        assert np.allclose(end[:2], traj.q1) and np.allclose(end[2:], 0.0)
+
+
+def test_symbolic_material_model_equals_the_numeric_one(design):
+    """The shared model with the cable material left symbolic (what a Table A.2 sweep
+    uses) has the same dynamics as the model built with the sample's numbers."""
+    from cdhr_design.validation import robustness as rb
+
+    plant = rb.apply_sample(rb.nominal_robot("two_link_rig"),
+                            rb.draw_samples("two_link_rig", 1, seed=3)[0])
+    assert plant.cable_material.K1 != design.robot.cable_material.K1
+    from cdhr_design.validation import validate as vmod
+
+    numeric, none = vmod.plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
+                                     pulleys=None, symbolic=False)
+    assert none is None and "parameters" not in numeric.meta
+    shared, values = vmod.plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
+                                      pulleys=None)
+    assert values[0] == plant.cable_material.K1
+    x = np.linspace(0.1, 1.0, numeric.nx) * 1e-3
+    u = np.array([0.01, -0.02])
+    import casadi as ca
+
+    f_shared = ca.Function("f", [shared.x, shared.u, shared.meta["parameters"]],
+                           [shared.xdot])
+    assert np.allclose(np.asarray(f_shared(x, u, values)).ravel(), numeric.rhs(x, u),
+                       rtol=1e-12, atol=1e-12)
