@@ -244,15 +244,17 @@ def _inner_check(robot: Robot, *, matrices, joint: int) -> dict:
 def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
     """The default design on the two-link rig (joints 5 and 6 of the prototype): the
     Table 3.2 move on the nonlinear model, the same with a gravity-compensating pulley
-    pair on J5, and the inner loops' Table 3.1 check on ``samples`` plants of the Table
-    A.2 box (local process pool).  Closed-loop sweeps over the box: ``cdhr robustness``."""
+    pair on J5, the closed-loop validation of the Table 3.2 move on ``samples`` plants of
+    the Table A.2 box and the inner loops' Table 3.1 check on the same number (local
+    process pool; the closed-loop runs JIT-compiled once per worker when gcc is there)."""
+    import shutil
     from functools import partial
 
     from ..pulley import design_for_robot
     from ..validation.design import synthesised_design
     from ..validation.robustness import robustness
     from ..validation.trajectory import JointTrajectory
-    from ..validation.validate import validate
+    from ..validation.validate import validate, validation_sample
 
     rig = load_robot("two_link_rig")
     done = {d.joint: d for d in inner}
@@ -262,6 +264,9 @@ def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
     pair = design_for_robot(rig, 1, [0.0, 0.0], theta_range=(-0.2, 0.8))
     ver = pair["refined"].verification
     with_pulley = validate(design.with_(pulleys={5: (ver.theta, ver.net)}), traj)
+    closed = robustness(rig, partial(validation_sample, design=design, trajectory=traj,
+                                     compile_c=shutil.which("gcc") is not None),
+                        samples, seed=0, executor="local")
     rob = {}
     for d in inner:
         k = control.ss(d.reduced)
@@ -276,6 +281,7 @@ def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
                                                 rest=4.0, settle_window=1.0))
     return {"design": design, "nominal": nominal, "with_pulley": with_pulley,
             "pulley_error_Nm": pair["refined"].max_abs_error, "robustness": rob,
+            "closed_loop_robustness": closed,
             "six_joint": six}
 
 

@@ -62,6 +62,7 @@ def summary(data: ReportData) -> dict:
             "two_link_rig_with_J5_pulley": data.validation["with_pulley"].to_json(),
             "inner_loop_robustness": {f"J{j}": r.to_json() for j, r in
                                       data.validation["robustness"].items()},
+            "closed_loop_robustness": data.validation["closed_loop_robustness"].to_json(),
             "six_joint": (data.validation["six_joint"].to_json()
                           if data.validation.get("six_joint") is not None else None)},
         "trajectory": None if not data.trajectory else {
@@ -100,6 +101,7 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
         if data.validation:
             data.validation["nominal"].plot(tmp / "validation_rig.png")
             data.validation["with_pulley"].plot(tmp / "validation_rig_pulley.png")
+            data.validation["closed_loop_robustness"].plot(tmp / "robustness_closed_loop.png")
             for j, res in data.validation["robustness"].items():
                 res.plot(tmp / f"robustness_J{j}.png")
             if data.validation.get("six_joint") is not None:
@@ -290,7 +292,7 @@ def _validation_html(data: ReportData) -> str:
     if not v:
         return ""
     esc = html.escape
-    nom, pul = v["nominal"], v["with_pulley"]
+    nom, pul, cl = v["nominal"], v["with_pulley"], v["closed_loop_robustness"]
     rows = [(m.name, f"{m.value:.4g}", f"{pul.value(m.name):.4g}", f"{m.limit:.4g}", m.unit,
              "yes" if m.passed else "NO") for m in nom.metrics]
     parts = ["<h2>8. Closed-loop validation (two-link rig: joints 5 and 6)</h2>",
@@ -310,9 +312,15 @@ def _validation_html(data: ReportData) -> str:
              "<ul>" + "".join(f"<li>{esc(n)}</li>" for n in nom.notes) + "</ul>",
              '<img src="validation_rig.png" alt="validation">',
              '<img src="validation_rig_pulley.png" alt="validation with pulley">',
+             "<h3>Closed loop over the parameter uncertainty</h3>",
+             f"<p>The Table 3.2 move validated as above on {cl.n} plants drawn uniformly "
+             "from the Table A.2 cable box (the controllers keep the nominal parameters); "
+             "<code>cdhr robustness</code> runs such sweeps on a process pool or a Dask "
+             "cluster.</p>",
+             f"<pre>{esc(cl.table())}</pre>",
+             '<img src="robustness_closed_loop.png" alt="closed-loop robustness">',
              "<h3>Inner loops over the parameter uncertainty</h3>",
-             "<p>Table 3.1 on plants drawn uniformly from the Table A.2 box (closed-loop "
-             "sweeps: <code>cdhr robustness</code>).</p>"]
+             "<p>Table 3.1 on plants drawn uniformly from the Table A.2 box.</p>"]
     for j, res in v["robustness"].items():
         parts += [f"<h4>Joint {j}</h4>", f"<pre>{esc(res.table())}</pre>",
                   f'<img src="robustness_J{j}.png" alt="robustness J{j}">']

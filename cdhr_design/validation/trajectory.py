@@ -3,6 +3,8 @@
 A :class:`JointTrajectory` is a hold at the start pose, a synchronised trapezoidal-velocity
 move of every joint (all joints reach their targets together), and a rest period.  The
 phases are labelled acceleration (including deceleration), constant velocity and rest.
+A :class:`PathTrajectory` is a sampled joint path (a planned move) with the same
+interface.
 """
 
 from __future__ import annotations
@@ -79,6 +81,11 @@ class JointTrajectory:
     def move_time(self) -> float:
         """Duration of the move [s]."""
         return 2 * self._ta + self._tc
+
+    @property
+    def q_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Smallest and largest angle of each joint along the move [rad]."""
+        return np.minimum(self.q0, self.q1), np.maximum(self.q0, self.q1)
 
     @property
     def duration(self) -> float:
@@ -162,3 +169,141 @@ class JointTrajectory:
                     f"trajectory unreachable: {name} at {qd[i]:.4g} rad/s needs the "
                     f"motor at {omega[i]:.4g} rad/s, above its nominal speed {w_n[i]:.4g} "
                     "rad/s (Table A.4); lower vmax")
+
+
+@dataclass(frozen=True, eq=False)
+class PathTrajectory:
+    """A sampled joint path (e.g. a planned inspection move) as a validation reference:
+    a hold at the start, the path, a rest at its end.
+
+    The path is a cubic Hermite spline through the samples ``q`` with rates ``qd`` (or
+    a not-a-knot cubic spline when no rates are given).  Phases: ``acceleration`` where
+    the reference acceleration exceeds 10 % of its peak (largest over the joints),
+    ``constant velocity`` for the rest of the path (the Table 3.2 labels, so the same
+    requirements apply).
+
+    Attributes
+    ----------
+    t : (K,) increasing sample times from 0 [s]
+    q : (K, n) joint angles [rad]
+    qd : (K, n) joint rates [rad/s] or None
+    hold, rest, settle_window : as :class:`JointTrajectory` [s]
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray | None = None
+    hold: float = 1.0
+    rest: float = 5.0
+    settle_window: float = 2.0
+
+    def __post_init__(self):
+        from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+        t = np.asarray(self.t, float).reshape(-1)
+        q = np.asarray(self.q, float)
+        q = q.reshape(-1, 1) if q.ndim == 1 else q
+        if t.size < 2 or q.shape[0] != t.size or not np.all(np.isfinite(q)):
+            raise TrajectoryError(f"path: expected finite q with one row per sample time "
+                                  f"(>= 2), got t {t.shape} and q {q.shape}")
+        if abs(t[0]) > 1e-12 or not np.all(np.diff(t) > 0):
+            raise TrajectoryError("path: sample times must start at 0 s and increase")
+        if not (self.hold >= 0 and self.rest > self.settle_window > 0):
+            raise TrajectoryError("path: need hold >= 0 and rest > settle_window > 0")
+        if self.qd is None:
+            spline = CubicSpline(t, q, axis=0)
+        else:
+            qd = np.asarray(self.qd, float).reshape(q.shape)
+            spline = CubicHermiteSpline(t, q, qd, axis=0)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "_spline", spline)
+        fine = np.linspace(0.0, t[-1], max(400, 4 * t.size))
+        object.__setattr__(self, "_acc_peak",
+                           float(np.abs(spline(fine, 2)).max(axis=1).max()))
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints."""
+        return self.q.shape[1]
+
+    @property
+    def q0(self) -> np.ndarray:
+        """Start angles [rad]."""
+        return self.q[0]
+
+    @property
+    def q1(self) -> np.ndarray:
+        """End angles [rad]."""
+        return self.q[-1]
+
+    @property
+    def q_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """Smallest and largest angle of each joint along the path [rad]."""
+        fine = self._spline(np.linspace(0.0, self.t[-1], max(400, 4 * self.t.size)))
+        return fine.min(axis=0), fine.max(axis=0)
+
+    @property
+    def move_time(self) -> float:
+        """Duration of the path [s]."""
+        return float(self.t[-1])
+
+    @property
+    def duration(self) -> float:
+        """hold + path + rest [s]."""
+        return self.hold + self.move_time + self.rest
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        """``[q_d, qdot_d]`` at every time of ``t`` [s], (len(t), 2n)."""
+        tau = np.asarray(t, float).reshape(-1) - self.hold
+        inside = (tau > 0) & (tau < self.move_time)
+        tt = np.clip(tau, 0.0, self.move_time)
+        q = self._spline(tt)
+        qd = self._spline(tt, 1) * inside[:, None]
+        return np.hstack([q, qd])
+
+    def q_ref(self, t: float) -> np.ndarray:
+        """Reference angles [rad] at t [s]."""
+        return self.samples([t])[0, :self.n_joints]
+
+    def reference(self, t: float) -> np.ndarray:
+        """``[q_d, qdot_d]`` [rad, rad/s] at t [s]."""
+        return self.samples([t])[0]
+
+    def phases(self, t: np.ndarray) -> dict[str, np.ndarray]:
+        """Boolean masks over ``t`` [s]: hold, acceleration, constant velocity, rest."""
+        tau = np.asarray(t, float) - self.hold
+        moving = (tau >= 0) & (tau < self.move_time)
+        acc = np.zeros_like(moving)
+        if moving.any() and self._acc_peak > 0:
+            a = np.abs(self._spline(np.clip(tau, 0.0, self.move_time), 2)).max(axis=1)
+            acc = moving & (a >= 0.1 * self._acc_peak)
+        return {"hold": tau < 0, "acceleration": acc, "constant velocity": moving & ~acc,
+                "rest": tau >= self.move_time}
+
+    def check(self, robot: Robot) -> None:
+        """Refuse a path the actuators cannot follow: a motor speed beyond its nominal
+        speed anywhere along it (Table A.4; omega = J_l qdot / N_t).
+
+        Raises
+        ------
+        TrajectoryError
+            Naming the joint, the time, the speed needed and the nominal speed.
+        """
+        if self.n_joints != robot.n_joints:
+            raise TrajectoryError(f"path has {self.n_joints} joints, {robot.name} has "
+                                  f"{robot.n_joints}")
+        w_n = np.asarray(robot.motor.nominal_speed, float) * np.ones(robot.n_joints)
+        fine = np.linspace(0.0, self.move_time, max(400, 4 * self.t.size))
+        q, qd = self._spline(fine), self._spline(fine, 1)
+        for k in range(fine.size):
+            omega = np.abs(robot.cable_jacobian_matrix(q[k]) @ qd[k]) / \
+                robot.transmission_ratio
+            bad = np.nonzero(omega > w_n)[0]
+            if bad.size:
+                i = int(bad[0])
+                name = robot.joint_names[i] if robot.joint_names else f"joint {i + 1}"
+                raise TrajectoryError(
+                    f"path unreachable: {name} at t = {fine[k]:.3g} s moves at "
+                    f"{qd[k, i]:.4g} rad/s, which needs the motor at {omega[i]:.4g} rad/s, "
+                    f"above its nominal speed {w_n[i]:.4g} rad/s (Table A.4); slow it down")

@@ -31,7 +31,7 @@ from ..simulation import simulate
 from .cascade import CascadeController
 from .design import CascadeDesign, joint_numbers
 from .hardware import HardwareModel
-from .trajectory import JointTrajectory
+from .trajectory import JointTrajectory, PathTrajectory
 
 #: structural cable damping assumed by the validator [s] (module docstring)
 CABLE_DAMPING_TIME = 5e-4
@@ -83,7 +83,11 @@ class Metric:
 
 @dataclass(frozen=True, eq=False)
 class ValidationReport:
-    """Result of :func:`validate`: the checked metrics, the histories and the settings."""
+    """Result of :func:`validate`: the checked metrics, the histories and the settings.
+
+    Histories at the sample instants: ``t`` [s], joint angles ``q`` and reference
+    ``q_ref`` [rad], cable forces ``dF`` and references ``dF_ref`` [N], motor ``current``
+    [A] and ``voltage`` [V], end effector ``ee`` in the robot's base frame [m]."""
 
     metrics: tuple[Metric, ...]
     t: np.ndarray
@@ -98,6 +102,7 @@ class ValidationReport:
     hardware: str
     notes: tuple[str, ...] = field(default_factory=tuple)
     wall_time_s: float = 0.0
+    ee: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def passed(self) -> bool:
@@ -143,8 +148,7 @@ class ValidationReport:
 def _check_pulley_ranges(design: CascadeDesign, trajectory: JointTrajectory) -> None:
     """Refuse a trajectory that leaves a pulley pair's design range."""
     numbers = joint_numbers(design.robot)
-    lo_q = np.minimum(trajectory.q0, trajectory.q1)
-    hi_q = np.maximum(trajectory.q0, trajectory.q1)
+    lo_q, hi_q = trajectory.q_range
     for j, (theta, _torque) in design.pulleys.items():
         i = numbers.index(j)
         if lo_q[i] < theta[0] - 1e-9 or hi_q[i] > theta[-1] + 1e-9:
@@ -233,7 +237,7 @@ def _controller(design: CascadeDesign, hw: HardwareModel) -> CascadeController:
     return hit
 
 
-def validate(design: CascadeDesign, trajectory: JointTrajectory,
+def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory,
              requirements: ValidationRequirements | None = None, *,
              hardware: HardwareModel | None = None,
              cable_damping_time: float = CABLE_DAMPING_TIME, plant: Robot | None = None,
@@ -245,7 +249,8 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     Parameters
     ----------
     design : the cascade (robot, inner and outer controllers, feed-forward, pulleys)
-    trajectory : joint reference with its phases (:class:`~.trajectory.JointTrajectory`)
+    trajectory : joint reference with its phases (:class:`~.trajectory.JointTrajectory`
+        or a sampled path, :class:`~.trajectory.PathTrajectory`)
     requirements : limits (defaults of :class:`ValidationRequirements`)
     hardware : sensor and actuator effects (default: all on)
     cable_damping_time : structural cable damping tau_d [s] (module docstring)
@@ -293,7 +298,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     x0, tau0 = rest_state(system, plant, trajectory.q_ref(0.0))
     ctrl = _controller(design, hw)
     ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
-    recorded = ["chain.q", "cables.dF", "actuator.current", "actuator.voltage"]
+    recorded = ["chain.q", "cables.dF", "actuator.current", "actuator.voltage", "chain.ee"]
     try:
         if engine == "rodas3":
             steps = max(1, int(round(trajectory.duration * design.rate)))
@@ -330,6 +335,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     dF = res.outputs["cables.dF"][:-1]
     cur = res.outputs["actuator.current"][:-1]
     volt = res.outputs["actuator.voltage"][:-1]
+    ee = res.outputs["chain.ee"][:-1]
     phases = trajectory.phases(t)
     names = tuple(f"J{j}" for j in joint_numbers(robot))
     metrics = []
@@ -373,7 +379,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory,
     return ValidationReport(metrics=tuple(metrics), t=t, q=q, q_ref=q_ref, dF=dF,
                             dF_ref=hist["dF_ref"], current=cur, voltage=volt,
                             phases=phases, joint_names=names, hardware=hw.describe(),
-                            notes=notes, wall_time_s=res.wall_time)
+                            notes=notes, wall_time_s=res.wall_time, ee=ee)
 
 
 def validation_sample(plant: Robot, *, design: CascadeDesign, trajectory: JointTrajectory,

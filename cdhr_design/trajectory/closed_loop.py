@@ -1,0 +1,129 @@
+"""A plan executed in closed loop: the cascade of Fig. 3.10 tracking the planned joint path
+on the nonlinear robot (the validator's model and hardware), and the end-effector
+deviation that results -- the counterpart of the open-loop replays of :mod:`.ocp`.
+
+The cascade tracks joint angles; what the task needs is the end effector on its path.
+The deviation measured here is therefore the whole chain's: joint tracking errors of the
+soft outer loop (3.16), cable elasticity between motor and joint, friction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..validation.design import CascadeDesign
+from ..validation.trajectory import PathTrajectory
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopReplay:
+    """A plan followed by the cascade.
+
+    Attributes
+    ----------
+    t : (M,) times from the start of the path [s] (the hold before it is cut off)
+    ee, ee_ref : (M, 3) end effector and its reference [m], world frame
+    deviation : (M,) |ee - ee_ref| [m]
+    rms_deviation, max_deviation : along the path [m]
+    target_deviation : at the end of the path [m]
+    final_deviation : after the rest period [m]
+    report : the validator's report of the run (joint and force errors, limits)
+    source : what was tracked (``"kinematic plan"`` or ``"OCP plan (...)"``)
+    """
+
+    t: np.ndarray
+    ee: np.ndarray
+    ee_ref: np.ndarray
+    deviation: np.ndarray
+    rms_deviation: float
+    max_deviation: float
+    target_deviation: float
+    final_deviation: float
+    report: object = field(repr=False)
+    source: str = ""
+
+    def table(self) -> str:
+        """One line of deviations [mm]."""
+        return (f"closed loop ({self.source}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
+                f"{1e3 * self.max_deviation:.2f} mm along the path, "
+                f"{1e3 * self.target_deviation:.2f} mm at the target, "
+                f"{1e3 * self.final_deviation:.2f} mm after the rest")
+
+    def to_dict(self) -> dict:
+        """Summary as JSON-ready data (SI units)."""
+        return {"source": self.source, "rms_deviation_m": self.rms_deviation,
+                "max_deviation_m": self.max_deviation,
+                "target_deviation_m": self.target_deviation,
+                "final_deviation_m": self.final_deviation,
+                "validation": self.report.to_json()}
+
+
+def joint_path(plan) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, object, float, str]:
+    """(t [s], q [rad], qd [rad/s] or None, TrackingReference, time scale, label) of a
+    :class:`~.ocp.OcpResult` (its planned joint angles) or a
+    :class:`~.ocp.TrackingReference` (the kinematic plan)."""
+    from .ocp import OcpResult, TrackingReference
+
+    if isinstance(plan, OcpResult):
+        names = list(plan.state_names)
+        n = plan.reference.n_joints
+        idx = [names.index(f"chain.q[{i}]") for i in range(n)]
+        scale = plan.reference.duration / plan.final_time
+        return (plan.t - plan.t[0], plan.x[:, idx], None, plan.reference, scale,
+                f"OCP plan, {plan.method}")
+    if isinstance(plan, TrackingReference):
+        return plan.t - plan.t[0], plan.q, plan.qd, plan, 1.0, "kinematic plan"
+    raise TypeError(f"closed_loop_replay: expected an OcpResult or a TrackingReference, got "
+                    f"{type(plan).__name__}")
+
+
+def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requirements=None,
+                       hold: float = 1.0, rest: float = 3.0) -> ClosedLoopReplay:
+    """Run ``design`` tracking the joint path of ``plan`` on the validator's model.
+
+    Parameters
+    ----------
+    plan : :class:`~.ocp.OcpResult` or :class:`~.ocp.TrackingReference`
+    design : the cascade for the plan's robot
+        (:func:`~cdhr_design.validation.design.synthesised_design`)
+    hardware, requirements : as :func:`~cdhr_design.validation.validate.validate`
+    hold, rest : time at the start pose before the path and at its end after it [s]
+
+    Returns
+    -------
+    ClosedLoopReplay
+
+    Raises
+    ------
+    ValueError
+        If the plan is for another robot (joint count) or the path is too fast for the
+        actuators (:class:`~cdhr_design.validation.validate.ValidationError`).
+    """
+    from ..validation.validate import validate
+
+    t, q, qd, ref, scale, label = joint_path(plan)
+    if q.shape[1] != design.robot.n_joints:
+        raise ValueError(f"closed_loop_replay: the plan has {q.shape[1]} joints, the design's "
+                         f"robot {design.robot.name} {design.robot.n_joints}")
+    path = PathTrajectory(t, q, qd, hold=hold, rest=rest, settle_window=min(1.0, rest / 2))
+    report = validate(design, path, requirements, hardware=hardware)
+    if report.ee.shape[0] == 0:
+        nan = float("nan")
+        return ClosedLoopReplay(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0),
+                                nan, nan, nan, nan, report, label)
+    base = np.asarray(ref.base, float)
+    ee = report.ee @ base[:3, :3].T + base[:3, 3]
+    tau = report.t - hold
+    keep = tau >= 0
+    tau, ee = tau[keep], ee[keep]
+    ee_ref = ref.ee_at(np.clip(tau, 0.0, path.move_time) * scale)[0]
+    dev = np.linalg.norm(ee - ee_ref, axis=1)
+    on_path = tau <= path.move_time
+    k_end = int(np.argmin(np.abs(tau - path.move_time)))
+    return ClosedLoopReplay(
+        t=tau, ee=ee, ee_ref=ee_ref, deviation=dev,
+        rms_deviation=float(np.sqrt(np.mean(dev[on_path] ** 2))),
+        max_deviation=float(dev[on_path].max()), target_deviation=float(dev[k_end]),
+        final_deviation=float(dev[-1]), report=report, source=label)
