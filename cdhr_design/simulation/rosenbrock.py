@@ -100,6 +100,29 @@ def _lu_solver(G: ca.SX):
     return solve
 
 
+def rosenbrock_increment(f, jac, z: ca.SX, h: float | ca.SX,
+                         tableau: RosenbrockTableau = RODAS3) -> ca.SX:
+    """One Rosenbrock step of z' = f(z) from ``z`` with step ``h`` [s], as SX expressions.
+
+    ``f`` and ``jac`` map an SX vector to f(z) and its Jacobian (autonomous form: a
+    time-dependent right-hand side takes time as an extra state)."""
+    nz = z.shape[0]
+    G = ca.SX.eye(nz) / (h * tableau.gamma) - jac(z)
+    solve = _lu_solver(ca.densify(G))
+    ks: list[ca.SX] = []
+    fy = None
+    for i in range(tableau.stages):
+        a_i, c_i = tableau.a[i], tableau.c[i]
+        if i == 0 or any(a_i):
+            y = z + sum((a * k for a, k in zip(a_i, ks, strict=True) if a), ca.SX.zeros(nz))
+            fy = f(y)
+        # (a stage with all a_ij = 0 reuses f(z))
+        rhs_i = fy + sum((c * k for c, k in zip(c_i, ks, strict=True) if c),
+                         ca.SX.zeros(nz)) / h
+        ks.append(solve(rhs_i))
+    return z + sum((m * k for m, k in zip(tableau.m, ks, strict=True) if m), ca.SX.zeros(nz))
+
+
 def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
                     tableau: RosenbrockTableau = RODAS3, quadratures: bool = True
                     ) -> ca.Function:
@@ -140,22 +163,9 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     u = ca.SX.sym("u", system.nu)
     x0 = ca.SX.sym("x0", nx)
     zk = ca.vertcat(x0, ca.SX.zeros(2)) if quadratures else x0
-    nz = zk.shape[0]
     for _ in range(int(substeps)):
-        G = ca.SX.eye(nz) / (h * tableau.gamma) - jac(zk, u, *pin)
-        solve = _lu_solver(ca.densify(G))
-        ks: list[ca.SX] = []
-        fy = None
-        for i in range(tableau.stages):
-            a_i, c_i = tableau.a[i], tableau.c[i]
-            if i == 0 or any(a_i):
-                y = zk + sum((a * k for a, k in zip(a_i, ks, strict=True) if a), ca.SX.zeros(nz))
-                fy = f(y, u, *pin)
-            # (a stage with all a_ij = 0 reuses f(x_0))
-            rhs_i = fy + sum((c * k for c, k in zip(c_i, ks, strict=True) if c),
-                             ca.SX.zeros(nz)) / h
-            ks.append(solve(rhs_i))
-        zk = zk + sum((m * k for m, k in zip(tableau.m, ks, strict=True) if m), ca.SX.zeros(nz))
+        zk = rosenbrock_increment(lambda zz: f(zz, u, *pin), lambda zz: jac(zz, u, *pin),
+                                  zk, h, tableau)
     q = zk[nx:] if quadratures else ca.SX.zeros(2)
     xf, q = ca.cse([zk[:nx], q])     # common subexpressions: ~25 % fewer instructions
     return ca.Function("rosenbrock_step", [x0, u, *pin], [xf, q],
