@@ -9,7 +9,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, fields
 
-import control
 import numpy as np
 
 from ..models import robots
@@ -214,7 +213,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     val = validation_runs(robot, inner, samples=24 if fast else 200) if inner else None
     timings["validation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    traj = trajectory_runs(robot) if robot.name == "planar6_ansaldo" else None
+    traj = trajectory_runs(robot, design=(val or {}).get("six_joint_design")) \
+        if robot.name == "planar6_ansaldo" else None
     timings["trajectory"] = time.perf_counter() - t0
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step, variants=variants,
@@ -222,31 +222,34 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                       inner_loops=inner, validation=val, trajectory=traj)
 
 
-def trajectory_runs(robot: Robot) -> dict:
+def trajectory_runs(robot: Robot, design=None) -> dict:
     """The built-in inspection scenario (section 1.2.2): the kinematic plan and the
     Fig. 1.3 comparison of a rigid-model plan and the elastic-aware optimal one, both run
-    open loop on the elastic robot (N = 40 intervals to stay within the report's time)."""
+    open loop on the elastic robot (N = 40 intervals to stay within the report's time),
+    and, given the robot's cascade ``design``, the optimal plan's joint path followed in
+    closed loop (compiled when gcc is there)."""
+    import shutil
+
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
+    from ..trajectory.closed_loop import closed_loop_replay
 
     sc = load_scenario("manhole_inspection")
     plan = plan_kinematic(sc, robot, dt=0.02)
-    return {"plan": plan, "comparison": elasticity_comparison(sc, plan=plan, intervals=40)}
-
-
-def _inner_check(robot: Robot, *, matrices, joint: int) -> dict:
-    """Table 3.1 check of a controller given as (A, B, C, D) on a sampled robot (top
-    level and built from arrays: python-control systems do not pickle)."""
-    from ..validation.robustness import inner_loop_metrics
-
-    return inner_loop_metrics(robot, controller=control.ss(*matrices), joint=joint)
+    comparison = elasticity_comparison(sc, plan=plan, intervals=40)
+    closed = None
+    if design is not None:
+        closed = closed_loop_replay(comparison.ocp, design,
+                                    compile_c=shutil.which("gcc") is not None)
+    return {"plan": plan, "comparison": comparison, "closed_loop": closed}
 
 
 def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
     """The default design on the two-link rig (joints 5 and 6 of the prototype): the
     Table 3.2 move on the nonlinear model, the same with a gravity-compensating pulley
-    pair on J5, the closed-loop validation of the Table 3.2 move on ``samples`` plants of
-    the Table A.2 box and the inner loops' Table 3.1 check on the same number (local
-    process pool; the closed-loop runs JIT-compiled once per worker when gcc is there)."""
+    pair on J5, and the closed-loop validation of the Table 3.2 move on ``samples`` plants
+    of the Table A.2 box (local process pool; the runs JIT-compiled once per worker when
+    gcc is there).  The inner loops alone over the box are verified in section 7
+    (``verify_robust``: the 17 vertex and centre plants)."""
     import shutil
     from functools import partial
 
@@ -267,21 +270,15 @@ def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
     closed = robustness(rig, partial(validation_sample, design=design, trajectory=traj,
                                      compile_c=shutil.which("gcc") is not None),
                         samples, seed=0, executor="local")
-    rob = {}
-    for d in inner:
-        k = control.ss(d.reduced)
-        mats = tuple(np.asarray(m, float) for m in (k.A, k.B, k.C, k.D))
-        rob[d.joint] = robustness(robot, partial(_inner_check, matrices=mats, joint=d.joint),
-                                  samples, seed=0, executor="local")
-    six = None
+    six = design6 = None
     if robot.n_joints == 6:
         design6 = synthesised_design(robot, designs=done)
         q0 = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
         six = validate(design6, JointTrajectory(q0, q0 + 0.1, 0.01, 0.005, hold=0.5,
                                                 rest=4.0, settle_window=1.0))
     return {"design": design, "nominal": nominal, "with_pulley": with_pulley,
-            "pulley_error_Nm": pair["refined"].max_abs_error, "robustness": rob,
-            "closed_loop_robustness": closed,
+            "pulley_error_Nm": pair["refined"].max_abs_error,
+            "closed_loop_robustness": closed, "six_joint_design": design6,
             "six_joint": six}
 
 

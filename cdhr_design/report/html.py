@@ -60,14 +60,14 @@ def summary(data: ReportData) -> dict:
         "validation": None if not data.validation else {
             "two_link_rig": data.validation["nominal"].to_json(),
             "two_link_rig_with_J5_pulley": data.validation["with_pulley"].to_json(),
-            "inner_loop_robustness": {f"J{j}": r.to_json() for j, r in
-                                      data.validation["robustness"].items()},
             "closed_loop_robustness": data.validation["closed_loop_robustness"].to_json(),
             "six_joint": (data.validation["six_joint"].to_json()
                           if data.validation.get("six_joint") is not None else None)},
         "trajectory": None if not data.trajectory else {
             "plan": data.trajectory["plan"].to_json(),
-            "elasticity_comparison": data.trajectory["comparison"].to_dict()},
+            "elasticity_comparison": data.trajectory["comparison"].to_dict(),
+            "closed_loop": (data.trajectory["closed_loop"].to_dict()
+                            if data.trajectory.get("closed_loop") is not None else None)},
         "timings_s": data.timings,
     }
 
@@ -102,8 +102,6 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
             data.validation["nominal"].plot(tmp / "validation_rig.png")
             data.validation["with_pulley"].plot(tmp / "validation_rig_pulley.png")
             data.validation["closed_loop_robustness"].plot(tmp / "robustness_closed_loop.png")
-            for j, res in data.validation["robustness"].items():
-                res.plot(tmp / f"robustness_J{j}.png")
             if data.validation.get("six_joint") is not None:
                 data.validation["six_joint"].plot(tmp / "validation_six_joint.png")
         if data.trajectory:
@@ -318,12 +316,7 @@ def _validation_html(data: ReportData) -> str:
              "<code>cdhr robustness</code> runs such sweeps on a process pool or a Dask "
              "cluster.</p>",
              f"<pre>{esc(cl.table())}</pre>",
-             '<img src="robustness_closed_loop.png" alt="closed-loop robustness">',
-             "<h3>Inner loops over the parameter uncertainty</h3>",
-             "<p>Table 3.1 on plants drawn uniformly from the Table A.2 box.</p>"]
-    for j, res in v["robustness"].items():
-        parts += [f"<h4>Joint {j}</h4>", f"<pre>{esc(res.table())}</pre>",
-                  f'<img src="robustness_J{j}.png" alt="robustness J{j}">']
+             '<img src="robustness_closed_loop.png" alt="closed-loop robustness">']
     six = v.get("six_joint")
     if six is not None:
         parts += ["<h3>Six-joint prototype under the cascade</h3>",
@@ -341,6 +334,15 @@ def _trajectory_html(data: ReportData) -> str:
     if not t:
         return ""
     esc = html.escape
+    closed = t.get("closed_loop")
+    closed_html = [] if closed is None else [
+        "<h3>The optimal plan followed in closed loop</h3>",
+        "<p>The elastic-aware plan's joint path as the reference of the six-joint cascade "
+        "(section 8: synthesised inner loops, B.13 outer gains) on the validator's model. "
+        "The cascade tracks joint angles with the soft outer loop of 3.16, so the joint "
+        "errors of section 8 add up along the 3 m arm: the open-loop optimal voltages "
+        "follow the path far better than this feedback alone.</p>",
+        f"<pre>{esc(closed.table())}</pre>"]
     return "\n".join([
         "<h2>9. Inspection trajectory (section 1.2.2)</h2>",
         "<p>The built-in <code>manhole_inspection</code> scenario (assumed coordinates, "
@@ -354,4 +356,4 @@ def _trajectory_html(data: ReportData) -> str:
         "optimal control on the elastic model warm-started from the IK (N = 40 here; "
         "<code>cdhr plan --optimise</code>).</p>",
         f"<pre>{esc(t['comparison'].table())}</pre>",
-        '<img src="elasticity.png" alt="elasticity comparison">'])
+        '<img src="elasticity.png" alt="elasticity comparison">', *closed_html])

@@ -31,6 +31,7 @@ class ClosedLoopReplay:
     final_deviation : after the rest period [m]
     report : the validator's report of the run (joint and force errors, limits)
     source : what was tracked (``"kinematic plan"`` or ``"OCP plan (...)"``)
+    time_scale : the uniform slow-down applied to respect the motors' nominal speed [-]
     """
 
     t: np.ndarray
@@ -43,17 +44,20 @@ class ClosedLoopReplay:
     final_deviation: float
     report: object = field(repr=False)
     source: str = ""
+    time_scale: float = 1.0
 
     def table(self) -> str:
         """One line of deviations [mm]."""
-        return (f"closed loop ({self.source}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
+        slow = f", {self.time_scale:.3g} x slower" if self.time_scale != 1.0 else ""
+        return (f"closed loop ({self.source}{slow}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
                 f"{1e3 * self.max_deviation:.2f} mm along the path, "
                 f"{1e3 * self.target_deviation:.2f} mm at the target, "
                 f"{1e3 * self.final_deviation:.2f} mm after the rest")
 
     def to_dict(self) -> dict:
         """Summary as JSON-ready data (SI units)."""
-        return {"source": self.source, "rms_deviation_m": self.rms_deviation,
+        return {"source": self.source, "time_scale": self.time_scale,
+                "rms_deviation_m": self.rms_deviation,
                 "max_deviation_m": self.max_deviation,
                 "target_deviation_m": self.target_deviation,
                 "final_deviation_m": self.final_deviation,
@@ -80,7 +84,8 @@ def joint_path(plan) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, object,
 
 
 def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requirements=None,
-                       hold: float = 1.0, rest: float = 3.0) -> ClosedLoopReplay:
+                       hold: float = 1.0, rest: float = 3.0, compile_c: bool = False,
+                       slow_down: bool = True) -> ClosedLoopReplay:
     """Run ``design`` tracking the joint path of ``plan`` on the validator's model.
 
     Parameters
@@ -90,6 +95,10 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
         (:func:`~cdhr_design.validation.design.synthesised_design`)
     hardware, requirements : as :func:`~cdhr_design.validation.validate.validate`
     hold, rest : time at the start pose before the path and at its end after it [s]
+    compile_c : JIT-compile the run (pays off for long paths and many joints)
+    slow_down : if the path needs a motor beyond its nominal speed (an OCP bounds the
+        voltage, not the speed), follow it uniformly slower by the factor needed
+        (:attr:`ClosedLoopReplay.time_scale`); False: refuse it
 
     Returns
     -------
@@ -108,11 +117,18 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
         raise ValueError(f"closed_loop_replay: the plan has {q.shape[1]} joints, the design's "
                          f"robot {design.robot.name} {design.robot.n_joints}")
     path = PathTrajectory(t, q, qd, hold=hold, rest=rest, settle_window=min(1.0, rest / 2))
-    report = validate(design, path, requirements, hardware=hardware)
+    factor = 1.0
+    if slow_down:
+        ratio = path.speed_ratio(design.robot)
+        if ratio > 1.0:
+            factor = 1.01 * ratio
+            path = path.time_scaled(factor)
+            scale /= factor
+    report = validate(design, path, requirements, hardware=hardware, compile_c=compile_c)
     if report.ee.shape[0] == 0:
         nan = float("nan")
         return ClosedLoopReplay(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0),
-                                nan, nan, nan, nan, report, label)
+                                nan, nan, nan, nan, report, label, factor)
     base = np.asarray(ref.base, float)
     ee = report.ee @ base[:3, :3].T + base[:3, 3]
     tau = report.t - hold
@@ -126,4 +142,4 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
         t=tau, ee=ee, ee_ref=ee_ref, deviation=dev,
         rms_deviation=float(np.sqrt(np.mean(dev[on_path] ** 2))),
         max_deviation=float(dev[on_path].max()), target_deviation=float(dev[k_end]),
-        final_deviation=float(dev[-1]), report=report, source=label)
+        final_deviation=float(dev[-1]), report=report, source=label, time_scale=factor)

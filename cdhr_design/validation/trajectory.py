@@ -293,17 +293,38 @@ class PathTrajectory:
         if self.n_joints != robot.n_joints:
             raise TrajectoryError(f"path has {self.n_joints} joints, {robot.name} has "
                                   f"{robot.n_joints}")
+        ratio, k, i, omega, qd = self._speed(robot)
+        if ratio > 1.0:
+            name = robot.joint_names[i] if robot.joint_names else f"joint {i + 1}"
+            w_n = omega / ratio
+            raise TrajectoryError(
+                f"path unreachable: {name} at t = {k:.3g} s moves at {qd:.4g} rad/s, "
+                f"which needs the motor at {omega:.4g} rad/s, above its nominal speed "
+                f"{w_n:.4g} rad/s (Table A.4); slow it down by {ratio:.3g} x")
+
+    def speed_ratio(self, robot: Robot) -> float:
+        """Largest motor speed along the path over the motor's nominal speed [-] (> 1:
+        the path must be slowed down by at least this factor)."""
+        return self._speed(robot)[0]
+
+    def _speed(self, robot: Robot):
         w_n = np.asarray(robot.motor.nominal_speed, float) * np.ones(robot.n_joints)
         fine = np.linspace(0.0, self.move_time, max(400, 4 * self.t.size))
         q, qd = self._spline(fine), self._spline(fine, 1)
+        best = (0.0, 0.0, 0, 0.0, 0.0)
         for k in range(fine.size):
             omega = np.abs(robot.cable_jacobian_matrix(q[k]) @ qd[k]) / \
                 robot.transmission_ratio
-            bad = np.nonzero(omega > w_n)[0]
-            if bad.size:
-                i = int(bad[0])
-                name = robot.joint_names[i] if robot.joint_names else f"joint {i + 1}"
-                raise TrajectoryError(
-                    f"path unreachable: {name} at t = {fine[k]:.3g} s moves at "
-                    f"{qd[k, i]:.4g} rad/s, which needs the motor at {omega[i]:.4g} rad/s, "
-                    f"above its nominal speed {w_n[i]:.4g} rad/s (Table A.4); slow it down")
+            i = int(np.argmax(omega / w_n))
+            if omega[i] / w_n[i] > best[0]:
+                best = (float(omega[i] / w_n[i]), float(fine[k]), i, float(omega[i]),
+                        float(qd[k, i]))
+        return best
+
+    def time_scaled(self, factor: float) -> PathTrajectory:
+        """The same path traversed ``factor`` times slower [-]."""
+        if not factor > 0:
+            raise TrajectoryError(f"path time scale must be positive, got {factor!r}")
+        qd = None if self.qd is None else np.asarray(self.qd, float) / factor
+        return PathTrajectory(self.t * factor, self.q, qd, hold=self.hold, rest=self.rest,
+                              settle_window=self.settle_window)
