@@ -469,6 +469,33 @@ def _cmd_plan(args) -> int:
               f"{result.status}, {result.iterations} iterations, {result.time_s:.2f} s, "
               f"predicted end-effector deviation RMS "
               f"{1e3 * float(np.sqrt(np.mean(np.asarray(result.deviation) ** 2))):.2f} mm")
+        replay = result.resimulate()
+        print(f"open loop on the full model ({replay.model}): RMS "
+              f"{1e3 * replay.rms_deviation:.2f} mm, max {1e3 * replay.max_deviation:.2f} mm "
+              f"along the path, {1e3 * replay.target_deviation:.2f} mm at the target")
+    closed = None
+    if args.closed_loop:
+        import shutil
+
+        from .trajectory.closed_loop import closed_loop_replay
+        from .trajectory.ocp import drive_time_scale, tracking_reference
+        from .validation.design import synthesised_design
+        from .validation.validate import ValidationError
+
+        robot = params.load_robot(args.robot or scenario.robot)
+        print(f"closed loop: synthesising the cascade of {robot.name} "
+              f"({robot.n_joints} inner loops) ...", flush=True)
+        design = synthesised_design(robot)
+        source = result
+        if source is None:
+            ref = tracking_reference(scenario, plan)
+            source = ref.time_scaled(drive_time_scale(ref))
+        try:
+            closed = closed_loop_replay(source, design, compile_c=shutil.which("gcc")
+                                        is not None)
+        except (ValidationError, ValueError) as exc:
+            raise ParameterError(f"plan --closed-loop: {exc}") from None
+        print(closed.table())
     if args.out:
         (result.to_csv(args.out) if result is not None else plan.to_csv(args.out))
         print(f"wrote {args.out}")
@@ -476,6 +503,8 @@ def _cmd_plan(args) -> int:
         doc = {"kinematic": plan.to_json()}
         if result is not None:
             doc["optimal"] = result.to_dict()
+        if closed is not None:
+            doc["closed_loop"] = closed.to_dict()
         atomic_write_text(args.json, _json.dumps(doc, indent=2, default=float))
         print(f"wrote {args.json}")
     if args.plot:
@@ -604,6 +633,9 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--method", choices=["collocation", "multiple-shooting"],
                     default="collocation", help="OCP transcription")
     pn.add_argument("--intervals", type=int, default=100, help="OCP intervals N")
+    pn.add_argument("--closed-loop", action="store_true",
+                    help="follow the plan (the optimal one with --optimise) with the "
+                    "robot's synthesised cascade on the validator's model")
     pn.add_argument("--out", help="joint trajectory CSV")
     pn.add_argument("--json", help="plan summary JSON")
     pn.add_argument("--plot", help="directory for the figures")
