@@ -120,11 +120,20 @@ def run_synthesis(out_dir=None) -> dict:
             for path in plot_inner_loop(d, out_dir, reference=PAPER_CONTROLLERS[joint],
                                         reference_label=f"paper B.{10 + joint - 4}"):
                 print(f"  wrote {path}")
-    print("Not reproduced: our LMI on the printed weights stops at gamma 1.22 / 1.24 where "
-          "the paper's controller gives 1.13 and Riccati 1.10. B.7's near-integrator "
-          "(2.5e-5 rad/s) and B.8's high-frequency gain 1000 (poles at 2e3 rad/s, optimal "
-          "controller pole running to -2e6 rad/s) make the SDP ill-conditioned beyond "
-          "Clarabel's double precision (bound-limited); the derived weights avoid both.")
+    lv = {j: res[j]["levels"] for j in res}
+    import clarabel
+
+    print(f"Not reproduced: our LMI on the printed weights stops at gamma "
+          f"{lv[5]['our LMI']:.3g} / {lv[6]['our LMI']:.3g} where the paper's controller "
+          f"gives {lv[5]['paper B.11/B.12']:.3g} / {lv[6]['paper B.11/B.12']:.3g} and "
+          f"Riccati {lv[5]['Riccati (regularised)']:.3g} / "
+          f"{lv[6]['Riccati (regularised)']:.3g}. B.7's near-integrator (2.5e-5 rad/s) and "
+          "B.8's high-frequency gain 1000 (poles at 2e3 rad/s, optimal controller pole "
+          "running to -2e6 rad/s) make the SDP ill-conditioned beyond Clarabel's double "
+          "precision (bound-limited): the level it reaches depends on the solver's version "
+          f"(this run: Clarabel {clarabel.__version__}; measured 1.22 / 1.24 with the "
+          "version of 2026-12-14, 1.39 / 1.34 with 0.10.0, 1.34 / 4.67 with 0.11.1). "
+          "The derived weights avoid both.")
     return res
 
 

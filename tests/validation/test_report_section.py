@@ -1,0 +1,27 @@
+"""The report's validation section (section 8) on its real inputs, with few samples: the
+nominal and pulley runs, the closed-loop sweep, and the HTML that shows them."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from cdhr_design.params import load_robot
+from cdhr_design.report.compute import validation_runs
+from cdhr_design.report.html import _validation_html
+from cdhr_design.synthesis.inner import design_inner_loop
+
+
+def test_validation_section_computes_and_renders():
+    robot = load_robot("planar6_ansaldo")
+    inner = tuple(design_inner_loop(robot, j) for j in (5, 6))
+    v = validation_runs(load_robot("two_link_rig"), inner, samples=4)
+    nom, pul, cl = v["nominal"], v["with_pulley"], v["closed_loop_robustness"]
+    assert cl.n == 4 and cl.n_failed == 0
+    # the J5 pair takes the gravity load off the cables: less force in the loop
+    assert abs(pul.dF[:, 0]).mean() < 0.5 * abs(nom.dF[:, 0]).mean()
+    # the sweep's samples are the nominal design on perturbed cables: same order
+    worst = cl.worst["e_q J5 (acceleration)"].value
+    assert 0.5 < worst / nom.value("e_q J5 (acceleration)") < 2.0
+    page = _validation_html(SimpleNamespace(validation=v))
+    assert "Closed loop over the parameter uncertainty" in page
+    assert "robustness_closed_loop.png" in page and "pass rate" in page
