@@ -16,6 +16,13 @@ drives them slowly unstable (linearised growth rate 0.15 1/s, measured); set
 A run is a hold at the start pose, the reference move, and a rest period; the metrics
 are split by phase (acceleration, constant velocity, deceleration, rest) as in
 Table 3.2, and checked against :class:`ValidationRequirements`.
+
+Integration (``engine``): by default the whole run is one CasADi evaluation -- the
+controller's step Function composed with a fixed-step RODAS3 step of the plant
+(:mod:`cdhr_design.simulation.sampled`), 3 steps per 5 ms period, metrics within 1 % of
+CVODES (tested); ``engine="cvodes"`` restarts CVODES at every sample (the reference,
+about 10x slower).  Plants that differ only in the cable material share one model with
+K1, c2, K3, c3 symbolic (:func:`plant_model`), so a sweep builds and compiles it once.
 """
 
 from __future__ import annotations
