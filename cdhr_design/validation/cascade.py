@@ -79,8 +79,7 @@ class CascadeController:
             self._fric = dict(mean_diameter=ca.DM(s.mean_diameter * np.ones(self.n)),
                               friction_angle=s.friction_angle, lead_angle=s.lead_angle,
                               gear_ratio=ca.DM(m.gear_ratio * np.ones(self.n)))
-        self.orders = [c.order for c in design.inner]
-        self.n_inner = int(sum(self.orders))
+        self.n_inner = int(sum(c.order for c in design.inner))
         #: controller state: inner-controller states, last measured angles, started flag
         self.nz = self.n_inner + self.n + 1
         self.function = self._build()

@@ -27,6 +27,8 @@ K1, c2, K3, c3 symbolic (:func:`plant_model`), so a sweep builds and compiles it
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -231,9 +233,6 @@ _CONTROLLERS: dict[tuple, CascadeController] = {}
 def _controller(design: CascadeDesign, hw: HardwareModel) -> CascadeController:
     """The design's controller (its CasADi step function built once per design and
     hardware model and reused: a robustness sweep runs one design on many plants)."""
-    import hashlib
-    import pickle
-
     # by content: a process pool or Dask worker receives a new copy of the design per task
     key = (hashlib.sha1(pickle.dumps(design, protocol=5)).hexdigest(), hw)
     hit = _CONTROLLERS.get(key)
