@@ -3,7 +3,8 @@
 The kinematic plan of the built-in ``manhole_inspection`` scenario (Fig. 1.2) slowed down
 to what the drive can follow (``drive_time_scale``: 7.3 x, 146 s), planned on the elastic
 model (four-element cables, reduced DC motor, tanh friction: 30 states, 6 voltages) with
-both transcriptions, and with the cheaper spring cables (24 states) for comparison.
+both transcriptions (the intervals on all cores, then on one thread), and with the
+cheaper spring cables (24 states) for comparison.
 Prints, per run, IPOPT's iterations, the wall time of the solve and of building the NLP
 (warm start included), the ratio of the solve time to the baseline measured in the same
 run (the collocation transcription), the predicted deviation and the deviation of the
@@ -35,6 +36,8 @@ def main() -> None:
           f"kinematic plan), N = {N} intervals")
     runs = [("collocation", {"method": "collocation"}),
             ("multiple-shooting", {"method": "multiple-shooting"}),
+            ("collocation, 1 thread", {"method": "collocation", "threads": 1}),
+            ("multiple-shooting, 1 thread", {"method": "multiple-shooting", "threads": 1}),
             ("collocation, spring cables", {"method": "collocation", "cable": "spring"})]
     rows = []
     for label, kw in runs:

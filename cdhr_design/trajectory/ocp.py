@@ -33,9 +33,13 @@ degree 3 by default, states at the collocation points are decision variables) an
 the same implicit collocation step by Newton's method inside a CasADi rootfinder, its
 derivatives by the implicit-function theorem; ``"rk4"`` takes explicit RK4 sub-steps).
 
-Measured on the six-joint manhole task (146 s, N = 100, 2 cores): collocation 9 to 12
-iterations, 4.1 to 4.7 s solve + 1.1 to 1.4 s build; multiple shooting 8 iterations,
-10.0 to 10.7 s + 1.3 s; the optima agree to 1e-7 in the objective. CasADi's own
+Multiple shooting evaluates the intervals once per point (:mod:`.shooting`: a kept-point
+Callback, the path residuals lifted to variables so that the objective does not call the
+intervals); both transcriptions evaluate the intervals on all cores (``threads``).
+Measured on the six-joint manhole task (146 s, N = 100, 2 cores, 2026-12-17,
+``benchmarks/bench_ocp.py``): collocation 9 iterations, 5.0 s solve + 2.5 s build;
+multiple shooting 7 iterations, 4.7 s + 2.4 s (23-25 s on the same machine before the
+kept point and the threads); the optima agree to 4e-9 in the objective. CasADi's own
 ``collocation`` integrator in its place took 69 s (Gauss-Newton) and 235 s (exact
 Hessian).
 
@@ -76,6 +80,7 @@ from ..fileio import atomic_write_text
 from ..models import robots
 from ..models.routing import jacobian_for
 from ..models.system import System
+from .shooting import shooting_intervals
 
 __all__ = [
     "HESSIANS",
@@ -106,9 +111,19 @@ METHODS: tuple[str, ...] = ("collocation", "multiple-shooting")
 SCHEMES: tuple[str, ...] = ("radau", "legendre")
 #: integrators of the multiple-shooting transcription
 MS_INTEGRATORS: tuple[str, ...] = ("radau", "rk4")
-#: Newton solver of the implicit stages of the multiple-shooting integrator
-ROOTFINDER = "newton"
-ROOTFINDER_OPTIONS = {"max_iter": 50, "abstol": 1e-10, "error_on_fail": False}
+#: MUMPS fill-reducing ordering IPOPT uses (0: AMD; measured on the manhole task, N = 100:
+#: collocation 6.7 s against 8.6 s with MUMPS's automatic choice)
+MUMPS_ORDERING = 0
+
+
+def _default_threads() -> int:
+    """The cores this process may use."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:   # not on Linux
+        return max(1, os.cpu_count() or 1)
 
 
 class OcpError(RuntimeError):
@@ -1094,71 +1109,6 @@ def _collocation_interval(stage: _Stage, sx: np.ndarray, degree: int, scheme: st
                        [ca.horzcat(*defects), xend, ca.horzcat(*res)]), tau
 
 
-def _shooting_interval(stage: _Stage, sx: np.ndarray, integrator: str, substeps: int,
-                       degree: int, scheme: str) -> ca.Function:
-    """(x0, u0, u1, h, rd) -> (x(1), path residuals (r, k)) on the normalised interval,
-    the input (1 - tau) u0 + tau u1.
-
-    ``"radau"``: ``substeps`` implicit collocation steps (the scheme and degree of the
-    collocation transcription), their stage equations solved by Newton's method inside
-    the interval (a CasADi rootfinder; its derivatives by the implicit-function theorem),
-    the residuals at the stage points with the quadrature weights; ``"rk4"``:
-    ``substeps`` RK4 steps, the residuals at their ends with the trapezoidal weights.
-    """
-    sys_ = stage.system
-    nx, nu = sys_.nx, sys_.nu
-    x0 = ca.SX.sym("x0", nx)
-    u0, u1 = ca.SX.sym("u0", nu), ca.SX.sym("u1", nu)
-    h = ca.SX.sym("h")
-    rd = ca.SX.sym("rd", stage.n_ref)
-    m = substeps
-
-    def u_at(t):
-        return (1 - t) * u0 + t * u1
-
-    if integrator == "radau":
-        tau = np.asarray(ca.collocation_points(degree, scheme), float)
-        cmat, dvec, bvec = (np.asarray(v, float) for v in ca.collocation_coeff(list(tau)))
-        bvec, dvec = bvec.ravel(), dvec.ravel()
-        zs = ca.SX.sym("z", nx, degree * m)
-        inv = ca.DM(1.0 / sx)
-        xk, defects, res = x0, [], []
-        for e in range(m):
-            cols = [zs[:, e * degree + j] for j in range(degree)]
-            z = [xk] + cols
-            for j in range(degree):
-                slope = sum(z[r] * cmat[r, j] for r in range(degree + 1))
-                uj = u_at((e + tau[j]) / m)
-                defects.append(inv * (slope - (h / m) * sys_.f(cols[j], uj)))
-                res.append(math.sqrt(bvec[j] / m)
-                           * stage.residual(cols[j], (e + tau[j]) / m, rd))
-            xk = sum(z[r] * dvec[r] for r in range(degree + 1))
-        par = ca.vertcat(x0, u0, u1, h)
-        equations = ca.Function("stages", [ca.vec(zs), par], [ca.vertcat(*defects)])
-        solver = ca.rootfinder("stages_newton", ROOTFINDER, equations, ROOTFINDER_OPTIONS)
-        post = ca.Function("post", [ca.vec(zs), x0, h, rd], [xk, ca.horzcat(*res)])
-        x0m, u0m, u1m, hm, rdm = (ca.MX.sym(n_, k) for n_, k in
-                                  (("x0", nx), ("u0", nu), ("u1", nu), ("h", 1),
-                                   ("rd", stage.n_ref)))
-        zsol = solver(ca.repmat(x0m, degree * m, 1), ca.vertcat(x0m, u0m, u1m, hm))
-        xend, resid = post(zsol, x0m, hm, rdm)
-        return ca.Function("interval", [x0m, u0m, u1m, hm, rdm], [xend, resid])
-    rhs = ca.Function("rhs", [sys_.x, sys_.u, h], [h * sys_.xdot])
-    dt = 1.0 / m
-    xk = x0
-    res = [math.sqrt(dt / 2) * stage.residual(x0, 0.0, rd)]
-    for step in range(m):
-        t0 = step * dt
-        k1 = rhs(xk, u_at(t0), h)
-        k2 = rhs(xk + dt / 2 * k1, u_at(t0 + dt / 2), h)
-        k3 = rhs(xk + dt / 2 * k2, u_at(t0 + dt / 2), h)
-        k4 = rhs(xk + dt * k3, u_at(t0 + dt), h)
-        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        wk = dt / 2 if step == m - 1 else dt
-        res.append(math.sqrt(wk) * stage.residual(xk, (step + 1) * dt, rd))
-    return ca.Function("interval", [x0, u0, u1, h, rd], [xk, ca.horzcat(*res)])
-
-
 def _progress_callback(progress, opti: ca.Opti):
     if progress is None or progress is False:
         return None
@@ -1197,7 +1147,7 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
                  current_max=None, target_tolerance: float | None = None,
                  hessian: str = "auto", max_iter: int = 300, tol: float = 1e-6,
                  x0=None, warm_start: str = "simulate",
-                 initial_guess: OcpResult | None = None,
+                 initial_guess: OcpResult | None = None, threads: int | None = None,
                  progress: Callable[[int, float, float], None] | bool | None = None
                  ) -> OcpResult:
     """Optimal voltages for the end effector to follow the reference on the elastic robot.
@@ -1284,6 +1234,9 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
     initial_guess : OcpResult, optional
         A previous solution on the same model to start from (states and voltages
         interpolated to this grid) instead of the inverse dynamics of the joint plan.
+    threads : int, optional
+        Threads evaluating the intervals (CasADi's thread map; default: the cores this
+        process may use). The result does not depend on it.
     progress : callable or bool, optional
         ``progress(iteration, objective, infeasibility)`` at every IPOPT iteration;
         ``True`` prints a line per iteration.
@@ -1321,6 +1274,9 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
     if warm_start not in ("simulate", "inverse-dynamics"):
         raise ValueError(f"warm_start must be 'simulate' or 'inverse-dynamics', got "
                          f"{warm_start!r}")
+    threads = _default_threads() if threads is None else int(threads)
+    if threads < 1:
+        raise ValueError(f"threads must be at least 1, got {threads}")
     if intervals < 1 or degree < 1 or substeps < 1:
         raise ValueError("intervals, degree and substeps must be positive")
     t_build = time.perf_counter()
@@ -1409,16 +1365,21 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
         fint, tau = _collocation_interval(stage, sx, degree, scheme)
         xc_var = opti.variable(nx, N * degree)
         xcm = ca.repmat(ca.DM(sx), 1, N * degree) * xc_var
-        defects, xend, path_res = fint.map(N)(xm[:, :-1], xcm, u_start, u_end, hrow,
-                                              ca.DM(refdata))
+        fmap = fint.map(N, "thread", threads) if threads > 1 else fint.map(N)
+        defects, xend, path_res = fmap(xm[:, :-1], xcm, u_start, u_end, hrow, ca.DM(refdata))
         opti.subject_to(ca.vec(defects) == 0)
         defect_exprs.append(("collocation", defects, degree))
         guess_c = np.hstack([interp(nodes[k] + np.asarray(tau) * h_ref) for k in range(N)])
         opti.set_initial(xc_var, guess_c / sx[:, None])
         label = f"collocation ({scheme}, degree {degree})"
     else:
-        fint = _shooting_interval(stage, sx, integrator, substeps, degree, scheme)
-        xend, path_res = fint.map(N)(xm[:, :-1], u_start, u_end, hrow, ca.DM(refdata))
+        kept = shooting_intervals(stage, sx, N, refdata, integrator, substeps, degree,
+                                  scheme, threads)
+        xend, res_intervals = kept(xm[:, :-1], u_start, u_end, hrow)
+        # the path residuals as variables: the objective is then a sum of squares of
+        # variables, its gradient and Hessian free of the intervals' Newton solves
+        path_res = opti.variable(*res_intervals.shape)
+        opti.subject_to(ca.vec(path_res - res_intervals) == 0)
         plural = "s" if substeps > 1 else ""
         label = (f"multiple-shooting ({integrator}, {substeps} step{plural}"
                  + (f", {scheme} degree {degree})" if integrator == "radau" else ")"))
@@ -1458,6 +1419,8 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
     opti.minimize(objective)
     opti.set_initial(xs_var, interp(nodes) / sx[:, None])
     opti.set_initial(us_var, u_guess / vmax[:, None])
+    if method != "collocation":
+        opti.set_initial(path_res, opti.value(res_intervals, opti.initial()))
     cb = _progress_callback(progress, opti)
     if cb is not None:
         opti.callback(cb)
@@ -1469,7 +1432,8 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
     for kind, iters in tries:
         opts = {"expand": False, "print_time": False, "ipopt.print_level": 0,
                 "ipopt.sb": "yes", "ipopt.max_iter": iters, "ipopt.tol": float(tol),
-                "ipopt.linear_solver": "mumps", "ipopt.mu_strategy": "adaptive"}
+                "ipopt.linear_solver": "mumps", "ipopt.mu_strategy": "adaptive",
+                "ipopt.mumps_pivot_order": MUMPS_ORDERING}
         if kind == "gauss-newton":
             opts["hess_lag"] = _gauss_newton_hessian(opti, residuals)
         else:

@@ -12,11 +12,13 @@ from __future__ import annotations
 import json
 from types import SimpleNamespace
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from cdhr_design.models import robots
 from cdhr_design.trajectory import ocp
+from cdhr_design.trajectory.shooting import CachedIntervals, shooting_intervals
 
 ROBOT = "two_link_rig"
 N = 40
@@ -249,3 +251,90 @@ def test_study_ch1_elasticity_fast(tmp_path, capsys):
     assert data["factor_target"] > study.MIN_FACTOR
     assert (tmp_path / "ch1_elasticity.png").stat().st_size > 0
     assert "factor rigid / elastic-aware" in capsys.readouterr().out
+
+
+# --- multiple shooting: the intervals evaluated once per point (trajectory.shooting) ---
+
+N_SHOOT = 6
+
+
+@pytest.fixture(scope="module")
+def shooting_setup():
+    ref = quintic()
+    system = ocp.ocp_model(ref.robot)
+    stage = ocp._Stage(system, ref, ocp.OcpWeights())
+    rng = np.random.default_rng(3)
+    x0, u0 = ocp.feedforward(system, ref.t[:3], ref.q[:3], ref.qd[:3])
+    sx = np.maximum(np.abs(x0[0]), 1e-3)
+    refdata = rng.normal(scale=1e-2, size=(stage.n_ref, N_SHOOT))
+    xs = np.tile(x0[0][:, None], (1, N_SHOOT))
+    us = np.tile(u0[0][:, None], (1, N_SHOOT))
+    point = [xs * (1 + 1e-3 * rng.normal(size=xs.shape)),
+             us + 0.1 * rng.normal(size=us.shape), us + 0.1 * rng.normal(size=us.shape),
+             np.full((1, N_SHOOT), 0.8)]
+    return stage, sx, refdata, point
+
+
+def _symbols(fun):
+    return [ca.MX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+
+
+def test_kept_intervals_agree_with_the_plain_map(shooting_setup):
+    """Values, Jacobian (also against central differences, 1e-5 relative) and the Hessian
+    of a scalar of the outputs (the exact-Hessian path, through CasADi's symbolic second
+    derivatives) equal those of the plain mapped function; the Jacobian of one point is
+    computed once however many Jacobian blocks are asked for."""
+    stage, sx, refdata, point = shooting_setup
+    kept = shooting_intervals(stage, sx, N_SHOOT, refdata, "radau", 1, 3, "radau", threads=2)
+    plain = kept.fun
+    args = _symbols(plain)
+    xin = ca.vertcat(*[ca.vec(a) for a in args])
+    flat = np.concatenate([np.ravel(p, order="F") for p in point])
+
+    def derivatives(fun):
+        xe, res = fun(*args)
+        out = ca.vertcat(ca.vec(xe), ca.vec(res))
+        scalar = ca.sumsqr(out)
+        return ca.Function("d", args, [out, ca.jacobian(out, xin),
+                                       ca.hessian(scalar, xin)[0]])
+
+    got = [np.asarray(v) for v in derivatives(kept)(*point)]
+    want = [np.asarray(v) for v in derivatives(plain)(*point)]
+    for g, w in zip(got, want, strict=True):
+        assert np.max(np.abs(g - w)) <= 1e-9 * (1 + np.max(np.abs(w)))
+
+    out = ca.Function("o", args, [ca.vertcat(*[ca.vec(o) for o in plain(*args)])])
+    unflat = ca.Function("u", [xin], args)
+    k = np.argmax(np.abs(got[1]).sum(axis=0))            # the most influential input
+    eps = 1e-6 * max(1.0, abs(flat[k]))
+    step = np.zeros_like(flat)
+    step[k] = eps
+    fd = (np.asarray(out(*unflat(flat + step))) - np.asarray(out(*unflat(flat - step)))) \
+        / (2 * eps)
+    assert np.max(np.abs(fd.ravel() - got[1][:, k])) <= 1e-5 * np.max(np.abs(fd))
+
+    # one evaluation per point: ask for the same point again, and for its Jacobian twice
+    kept2 = shooting_intervals(stage, sx, N_SHOOT, refdata, "radau", 1, 3, "radau", threads=1)
+    xe, res = kept2(*args)
+    both = ca.Function("b", args, [xe, res, ca.jacobian(ca.vec(xe), xin),
+                                   ca.jacobian(ca.vec(res), xin)])
+    both(*point)
+    both(*point)
+    assert kept2.counts["function"] == 1 and kept2.counts["function_kept"] >= 1
+    assert kept2.counts["jacobian"] == 1 and kept2.counts["jacobian_kept"] >= 1
+    assert isinstance(kept2, CachedIntervals)
+
+
+def test_the_solution_does_not_depend_on_the_threads():
+    """Multiple shooting on the rig with one thread and with two: the same iterations and
+    the same optimum to 1e-10 (the intervals are independent; only the order of the work
+    differs)."""
+    ref = quintic()
+    one = ocp.plan_optimal(ref, intervals=20, method="multiple-shooting", threads=1)
+    two = ocp.plan_optimal(ref, intervals=20, method="multiple-shooting", threads=2)
+    assert one.status == two.status == "Solve_Succeeded"
+    assert one.iterations == two.iterations
+    assert two.objective == pytest.approx(one.objective, rel=1e-10)
+    assert np.max(np.abs(two.u - one.u)) < 1e-8
+    with pytest.raises(ValueError, match="threads"):
+        ocp.plan_optimal(ref, intervals=20, threads=0)

@@ -1,0 +1,213 @@
+"""The multiple-shooting intervals of the OCP (:func:`~.ocp.plan_optimal`).
+
+:func:`shooting_interval` is one interval: x(t_k) and the interval's input to x(t_{k+1})
+and the path residuals along it, by implicit collocation steps solved with Newton's method
+(or explicit RK4 steps).
+
+:func:`shooting_intervals` maps it over the grid (threads over the intervals) and wraps the
+map in :class:`CachedIntervals`, a CasADi Callback that evaluates each point once.  IPOPT
+asks, at every point, for the constraints, then for their Jacobian (with the constraints
+again) and the Hessian; each of these CasADi functions would repeat every interval's Newton
+solve.  And CasADi's colouring of the constraint Jacobian needs twice the interval's inputs
+as seed directions, because the continuity rows x_{k+1} - x_end(x_k, u_k) couple
+neighbouring nodes, so the intervals' forward derivatives would be swept twice per
+Jacobian.  The Callback keeps its last point; its Jacobian is a second such Callback (the
+mapped function's own Jacobian: one sweep per point), kept likewise.  Higher derivatives
+(the exact Hessian) are CasADi's symbolic ones, not kept.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["ROOTFINDER", "CachedIntervals", "shooting_interval", "shooting_intervals"]
+
+#: Newton solver of the implicit stages of the multiple-shooting integrator
+ROOTFINDER = "newton"
+ROOTFINDER_OPTIONS = {"max_iter": 50, "abstol": 1e-10, "error_on_fail": False}
+
+
+def _key(args) -> bytes:
+    return b"".join(np.asarray(a, float).tobytes() for a in args)
+
+
+class _Kept(ca.Callback):
+    """A CasADi Callback evaluating ``fun`` and keeping the result of its last point."""
+
+    def __init__(self, name: str, fun: ca.Function, counts: dict, tag: str):
+        ca.Callback.__init__(self)
+        self.fun = fun
+        self.counts = counts
+        self.tag = tag
+        self._last: tuple[bytes, list] | None = None
+        self._children: list = []
+        self.construct(name, {})
+
+    def get_n_in(self):
+        return self.fun.n_in()
+
+    def get_n_out(self):
+        return self.fun.n_out()
+
+    def get_sparsity_in(self, i):
+        return self.fun.sparsity_in(i)
+
+    def get_sparsity_out(self, i):
+        return self.fun.sparsity_out(i)
+
+    def get_name_in(self, i):
+        return self.fun.name_in(i)
+
+    def get_name_out(self, i):
+        return self.fun.name_out(i)
+
+    def eval(self, arg):
+        key = _key(arg[: self._n_key()])
+        if self._last is not None and self._last[0] == key:
+            self.counts[self.tag + "_kept"] += 1
+            return self._last[1]
+        self.counts[self.tag] += 1
+        out = self.fun.call(arg)
+        self._last = (key, out)
+        return out
+
+    def _n_key(self) -> int:
+        return self.fun.n_in()
+
+    def has_jac_sparsity(self, oind, iind):
+        return True
+
+    def get_jac_sparsity(self, oind, iind, symmetric):
+        return self.fun.jac_sparsity(oind, iind)
+
+
+class _KeptJacobian(_Kept):
+    """The Jacobian of a kept function, itself kept; keyed by the point only (its
+    nominal-output inputs follow from the point)."""
+
+    def __init__(self, name: str, fun: ca.Function, n_point: int, counts: dict):
+        self.n_point = n_point
+        super().__init__(name, fun, counts, "jacobian")
+
+    def _n_key(self) -> int:
+        return self.n_point
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        return self.fun.jacobian()
+
+
+class CachedIntervals(_Kept):
+    """``fun`` (a mapped interval function) evaluated once per point, its Jacobian too.
+
+    Parameters
+    ----------
+    fun : CasADi Function of the node values only (constants already substituted); its
+        inputs and outputs in the units of the NLP (scaled states, volts, seconds).
+
+    ``counts`` records the evaluations done and those served from the kept point.
+    """
+
+    def __init__(self, name: str, fun: ca.Function):
+        counts = {"function": 0, "function_kept": 0, "jacobian": 0, "jacobian_kept": 0}
+        super().__init__(name, fun, counts, "function")
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        jac = _KeptJacobian(name, self.fun.jacobian(), self.fun.n_in(), self.counts)
+        self._children.append(jac)   # CasADi holds a reference only to the C++ side
+        return jac
+
+
+def shooting_interval(stage, sx: np.ndarray, integrator: str, substeps: int,
+                       degree: int, scheme: str) -> ca.Function:
+    """(x0, u0, u1, h, rd) -> (x(1), path residuals (r, k)) on the normalised interval,
+    the input (1 - tau) u0 + tau u1.
+
+    ``"radau"``: ``substeps`` implicit collocation steps (the scheme and degree of the
+    collocation transcription), their stage equations solved by Newton's method inside
+    the interval (a CasADi rootfinder; its derivatives by the implicit-function theorem),
+    the residuals at the stage points with the quadrature weights; ``"rk4"``:
+    ``substeps`` RK4 steps, the residuals at their ends with the trapezoidal weights.
+    """
+    sys_ = stage.system
+    nx, nu = sys_.nx, sys_.nu
+    x0 = ca.SX.sym("x0", nx)
+    u0, u1 = ca.SX.sym("u0", nu), ca.SX.sym("u1", nu)
+    h = ca.SX.sym("h")
+    rd = ca.SX.sym("rd", stage.n_ref)
+    m = substeps
+
+    def u_at(t):
+        return (1 - t) * u0 + t * u1
+
+    if integrator == "radau":
+        tau = np.asarray(ca.collocation_points(degree, scheme), float)
+        cmat, dvec, bvec = (np.asarray(v, float) for v in ca.collocation_coeff(list(tau)))
+        bvec, dvec = bvec.ravel(), dvec.ravel()
+        zs = ca.SX.sym("z", nx, degree * m)
+        inv = ca.DM(1.0 / sx)
+        xk, defects, res = x0, [], []
+        for e in range(m):
+            cols = [zs[:, e * degree + j] for j in range(degree)]
+            z = [xk] + cols
+            for j in range(degree):
+                slope = sum(z[r] * cmat[r, j] for r in range(degree + 1))
+                uj = u_at((e + tau[j]) / m)
+                defects.append(inv * (slope - (h / m) * sys_.f(cols[j], uj)))
+                res.append(math.sqrt(bvec[j] / m)
+                           * stage.residual(cols[j], (e + tau[j]) / m, rd))
+            xk = sum(z[r] * dvec[r] for r in range(degree + 1))
+        par = ca.vertcat(x0, u0, u1, h)
+        equations = ca.Function("stages", [ca.vec(zs), par], [ca.vertcat(*defects)])
+        solver = ca.rootfinder("stages_newton", ROOTFINDER, equations, ROOTFINDER_OPTIONS)
+        post = ca.Function("post", [ca.vec(zs), x0, h, rd], [xk, ca.horzcat(*res)])
+        x0m, u0m, u1m, hm, rdm = (ca.MX.sym(n_, k) for n_, k in
+                                  (("x0", nx), ("u0", nu), ("u1", nu), ("h", 1),
+                                   ("rd", stage.n_ref)))
+        zsol = solver(ca.repmat(x0m, degree * m, 1), ca.vertcat(x0m, u0m, u1m, hm))
+        xend, resid = post(zsol, x0m, hm, rdm)
+        return ca.Function("interval", [x0m, u0m, u1m, hm, rdm], [xend, resid])
+    rhs = ca.Function("rhs", [sys_.x, sys_.u, h], [h * sys_.xdot])
+    dt = 1.0 / m
+    xk = x0
+    res = [math.sqrt(dt / 2) * stage.residual(x0, 0.0, rd)]
+    for step in range(m):
+        t0 = step * dt
+        k1 = rhs(xk, u_at(t0), h)
+        k2 = rhs(xk + dt / 2 * k1, u_at(t0 + dt / 2), h)
+        k3 = rhs(xk + dt / 2 * k2, u_at(t0 + dt / 2), h)
+        k4 = rhs(xk + dt * k3, u_at(t0 + dt), h)
+        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        wk = dt / 2 if step == m - 1 else dt
+        res.append(math.sqrt(wk) * stage.residual(xk, (step + 1) * dt, rd))
+    return ca.Function("interval", [x0, u0, u1, h, rd], [xk, ca.horzcat(*res)])
+
+
+def shooting_intervals(stage, sx: np.ndarray, intervals: int, refdata: np.ndarray,
+                       integrator: str, substeps: int, degree: int, scheme: str,
+                       threads: int = 1) -> CachedIntervals:
+    """All intervals of the grid: (X0 (nx, N), U0 (nu, N), U1 (nu, N), H (1, N)) ->
+    (X_end (nx, N), path residuals (r, k N)), evaluated once per point.
+
+    ``X0`` and ``X_end`` in the model's units (the NLP scales them), the inputs in volts,
+    ``H`` the interval lengths [s]; ``refdata`` (n_ref, N) the reference's Hermite data of
+    every interval.  ``threads`` > 1 evaluates the intervals on that many threads
+    (CasADi's thread map).
+    """
+    fint = shooting_interval(stage, sx, integrator, substeps, degree, scheme)
+    sys_ = stage.system
+    n = int(intervals)
+    args = [ca.MX.sym("x0", sys_.nx, n), ca.MX.sym("u0", sys_.nu, n),
+            ca.MX.sym("u1", sys_.nu, n), ca.MX.sym("h", 1, n)]
+    mapped = fint.map(n, "thread", int(threads)) if threads > 1 else fint.map(n)
+    fun = ca.Function("intervals", args, mapped(*args, ca.DM(refdata)),
+                      ["x0", "u0", "u1", "h"], ["x_end", "residuals"])
+    return CachedIntervals("intervals_kept", fun)
