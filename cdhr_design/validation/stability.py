@@ -1,0 +1,230 @@
+"""Modes of the sampled closed loop, linearised at a pose: is the cascade stable on the
+whole robot, and which mode is not?
+
+The inner force loops are designed joint by joint (chapter 3: each on its cable and
+actuator with the link side fixed); on a long arm the joints' force loops act on one
+coupled structure.  Here the period map of the validator's closed loop -- the plant over
+one 5 ms sample (RODAS3 steps, :func:`~cdhr_design.simulation.rosenbrock.rosenbrock_step`),
+the sensors, the outer law, the discrete inner controllers and the feed-forward: the same
+CasADi expressions that :func:`~.validate.validate` integrates -- is linearised at the
+static equilibrium of a pose,
+
+    s_{k+1} = Phi s_k,   Phi = d period / d s at (x*, z*),
+
+and its eigenvalues give the modes: |lambda| > 1 grows, by the factor |lambda| per sample.
+Each eigenvalue is read as a continuous mode, s = ln(lambda) / T (frequency, damping
+ratio), with the joints that move in it.
+
+What is linearised: the hardware without quantisation (rounding has no derivative) and
+without limits (the analysis is about small motions), and the drive **sliding without
+friction**: at rest the Karnopp friction sticks and locks the motors (then nothing can
+oscillate), in motion the Coulomb torque is constant for a direction of motion and drops
+out of the linearisation; its dependence on the cable tensions (2.22) is left out.  So the
+modes are those of the robot while it moves -- what a slow path sees pose by pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..models import robots
+from ..params.schema import Robot
+from .cascade import CascadeController
+from .design import CascadeDesign, joint_numbers
+from .hardware import HardwareModel
+from .validate import CABLE_DAMPING_TIME, rest_state
+
+__all__ = ["ClosedLoopMode", "ClosedLoopModes", "Linearisation", "closed_loop_modes", "modes_along"]
+
+
+@dataclass(frozen=True)
+class ClosedLoopMode:
+    """One eigenvalue of the period map.
+
+    Attributes
+    ----------
+    magnitude : |lambda| [-] (> 1: grows by that factor per sample)
+    frequency_hz : |Im ln(lambda)| / (2 pi T) [Hz]
+    damping : -Re s / |s| of s = ln(lambda) / T [-] (negative: growing)
+    growth_rate : Re s [1/s] (the envelope grows as exp(growth_rate t))
+    joints : the joints whose angles move in the mode, largest share first, with their
+        share of the mode's joint motion (sum 1)
+    """
+
+    magnitude: float
+    frequency_hz: float
+    damping: float
+    growth_rate: float
+    joints: tuple[tuple[str, float], ...]
+
+    def describe(self) -> str:
+        """One line: frequency, damping, growth, joints."""
+        share = ", ".join(f"{n} {100 * w:.0f} %" for n, w in self.joints if w >= 0.1)
+        return (f"{self.frequency_hz:.2f} Hz, damping {self.damping:+.3f}, |lambda| "
+                f"{self.magnitude:.4f} ({self.growth_rate:+.3g} 1/s); joints: {share}")
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopModes:
+    """The closed loop linearised at one pose.
+
+    Attributes
+    ----------
+    q : joint angles of the pose [rad]
+    eigenvalues : all eigenvalues of the period map [-]
+    modes : the least stable oscillatory or real modes, |lambda| descending (at most 6)
+    spectral_radius : max |lambda| [-]
+    sample_time : T [s]
+    residual : max |period(s*) - s*| over the states, how well (x*, z*) is a fixed point
+        (in the states' own units)
+    """
+
+    q: np.ndarray
+    eigenvalues: np.ndarray
+    modes: tuple[ClosedLoopMode, ...]
+    spectral_radius: float
+    sample_time: float
+    residual: float
+
+    @property
+    def growth_rate(self) -> float:
+        """ln(spectral radius) / T [1/s]: the fastest envelope growth (negative: decay)."""
+        return float(np.log(self.spectral_radius) / self.sample_time)
+
+    @property
+    def stable(self) -> bool:
+        """All eigenvalues inside the unit circle."""
+        return self.spectral_radius < 1.0
+
+    def table(self) -> str:
+        """The least stable modes, one per line."""
+        head = (f"closed loop at q = [{', '.join(f'{v:.3f}' for v in self.q)}] rad: "
+                f"spectral radius {self.spectral_radius:.6f}, least stable growth rate "
+                f"{self.growth_rate:+.3g} 1/s -> {'stable' if self.stable else 'UNSTABLE'}")
+        return "\n".join([head] + [f"  {m.describe()}" for m in self.modes])
+
+
+class Linearisation:
+    """The period map of a design on a plant (frictionless drive, ideal hardware), built
+    once and linearised at any pose: :meth:`equilibrium`, :meth:`at`."""
+
+    def __init__(self, design: CascadeDesign, plant: Robot | None, substeps: int,
+                 cable_damping_time: float):
+        from ..simulation.sampled import _period
+
+        self.design = design
+        self.plant = design.robot if plant is None else plant
+        if self.plant.n_joints != design.robot.n_joints:
+            raise ValueError(f"plant {self.plant.name} has {self.plant.n_joints} joints, "
+                             f"the design {design.robot.n_joints}")
+        pulleys = design.pulley_tables() or None
+        opts = robots.ModelOptions(actuator="torque_mode", friction=False,
+                                   cable_damping_time=cable_damping_time, pulleys=pulleys)
+        self.system = robots.build(self.plant, opts)
+        self.ctrl = CascadeController(design, HardwareModel.ideal())
+        self.dt = 1.0 / design.rate
+        period = _period(self.system, self.ctrl.function, self.ctrl.measurements, self.dt,
+                         substeps)
+        ns = self.system.nx + self.ctrl.nz
+        s = ca.MX.sym("s", ns)
+        rw = ca.MX.sym("rw", period.size1_in(1))
+        nxt = period(s, rw)[0]
+        self.map = ca.Function("map", [s, rw], [nxt, ca.jacobian(nxt, s)])
+        self.n_rw = period.size1_in(1)
+        names = list(self.system.state_names)
+        n = self.plant.n_joints
+        self.q_rows = [names.index(f"chain.q[{i}]") for i in range(n)]
+        self.joint_names = tuple(f"J{j}" for j in joint_numbers(design.robot))
+
+    def equilibrium(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(plant state x*, controller state z*, [reference; exogenous]) holding pose
+        ``q`` [rad]: the static equilibrium under gravity, the inner controllers at their
+        steady state for it, the reference the pose itself."""
+        q = np.asarray(q, float).reshape(-1)
+        n = self.plant.n_joints
+        if q.size != n:
+            raise ValueError(f"pose has {q.size} angles, the robot {n} joints")
+        x0, tau0 = rest_state(self.system, self.plant, q)
+        ctrl = self.ctrl
+        ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
+        z0 = ctrl.initial_state
+        z0[ctrl.n_inner:ctrl.n_inner + n] = q          # previous sample: the same pose
+        z0[-1] = 1.0                                   # started: velocity estimate on
+        rw = np.zeros(self.n_rw)
+        rw[:n] = q                                     # reference: hold the pose
+        return x0, z0, rw
+
+    def at(self, q) -> ClosedLoopModes:
+        """The modes at pose ``q`` [rad]."""
+        q = np.asarray(q, float).reshape(-1)
+        x0, z0, rw = self.equilibrium(q)
+        s0 = np.concatenate([x0, z0])
+        nxt, jac = self.map(s0, rw)
+        nxt, jac = np.asarray(nxt, float).ravel(), np.asarray(jac, float)
+        residual = float(np.max(np.abs(nxt - s0)))
+        lam, vec = np.linalg.eig(jac)
+        order = np.argsort(-np.abs(lam))
+        modes, seen = [], 0
+        for k in order:
+            if np.imag(lam[k]) < -1e-12:               # one of each conjugate pair
+                continue
+            modes.append(self._mode(lam[k], vec[:, k]))
+            seen += 1
+            if seen == 6:
+                break
+        return ClosedLoopModes(q=q, eigenvalues=lam, modes=tuple(modes),
+                               spectral_radius=float(np.max(np.abs(lam))),
+                               sample_time=self.dt, residual=residual)
+
+    def _mode(self, lam: complex, vec: np.ndarray) -> ClosedLoopMode:
+        s = np.log(complex(lam)) / self.dt
+        mag = abs(s)
+        share = np.abs(vec[self.q_rows])
+        total = float(share.sum())
+        share = share / total if total > 0 else share
+        joints = tuple(sorted(zip(self.joint_names, map(float, share), strict=True),
+                              key=lambda p: -p[1]))
+        return ClosedLoopMode(magnitude=float(abs(lam)),
+                              frequency_hz=float(abs(s.imag)) / (2 * np.pi),
+                              damping=float(-s.real / mag) if mag > 0 else 1.0,
+                              growth_rate=float(s.real), joints=joints)
+
+
+def closed_loop_modes(design: CascadeDesign, q, *, plant: Robot | None = None,
+                      substeps: int = 3,
+                      cable_damping_time: float = CABLE_DAMPING_TIME) -> ClosedLoopModes:
+    """The sampled closed loop of ``design`` linearised at the static equilibrium of pose
+    ``q`` [rad] (module docstring: ideal sensors, no limits, the drive sliding without
+    friction).
+
+    Parameters
+    ----------
+    design : the cascade
+    q : joint angles [rad]
+    plant : the parameter set of the robot (default ``design.robot``)
+    substeps : RODAS3 steps per sample in the plant's period map (as the validator)
+    cable_damping_time : structural cable damping tau_d [s] (as the validator)
+
+    Returns
+    -------
+    ClosedLoopModes
+    """
+    return Linearisation(design, plant, substeps, cable_damping_time).at(q)
+
+
+def modes_along(design: CascadeDesign, poses, *, plant: Robot | None = None,
+                substeps: int = 3, cable_damping_time: float = CABLE_DAMPING_TIME,
+                progress=None) -> list[ClosedLoopModes]:
+    """:func:`closed_loop_modes` at each pose of ``poses`` ((K, n) [rad]), the model and
+    its Jacobian built once; ``progress(k, K)`` after each pose."""
+    lin = Linearisation(design, plant, substeps, cable_damping_time)
+    poses = np.atleast_2d(np.asarray(poses, float))
+    out = []
+    for k, q in enumerate(poses):
+        out.append(lin.at(q))
+        if progress is not None:
+            progress(k + 1, len(poses))
+    return out
