@@ -37,7 +37,8 @@ from .design import CascadeDesign, joint_numbers
 from .hardware import HardwareModel
 from .validate import CABLE_DAMPING_TIME, rest_state
 
-__all__ = ["ClosedLoopMode", "ClosedLoopModes", "Linearisation", "closed_loop_modes", "modes_along"]
+__all__ = ["ClosedLoopMode", "ClosedLoopModes", "GainMargin", "Linearisation",
+           "closed_loop_modes", "inner_gain_margin", "modes_along"]
 
 
 @dataclass(frozen=True)
@@ -157,14 +158,21 @@ class Linearisation:
         rw[:n] = q                                     # reference: hold the pose
         return x0, z0, rw
 
-    def at(self, q) -> ClosedLoopModes:
-        """The modes at pose ``q`` [rad]."""
-        q = np.asarray(q, float).reshape(-1)
+    def jacobian(self, q, *, with_residual: bool = False):
+        """d period / d s at the equilibrium of pose ``q`` [rad] (and, with
+        ``with_residual``, max |period(s*) - s*|)."""
         x0, z0, rw = self.equilibrium(q)
         s0 = np.concatenate([x0, z0])
         nxt, jac = self.map(s0, rw)
-        nxt, jac = np.asarray(nxt, float).ravel(), np.asarray(jac, float)
-        residual = float(np.max(np.abs(nxt - s0)))
+        jac = np.asarray(jac, float)
+        if with_residual:
+            return jac, float(np.max(np.abs(np.asarray(nxt, float).ravel() - s0)))
+        return jac
+
+    def at(self, q) -> ClosedLoopModes:
+        """The modes at pose ``q`` [rad]."""
+        q = np.asarray(q, float).reshape(-1)
+        jac, residual = self.jacobian(q, with_residual=True)
         lam, vec = np.linalg.eig(jac)
         order = np.argsort(-np.abs(lam))
         modes, seen = [], 0
@@ -228,3 +236,108 @@ def modes_along(design: CascadeDesign, poses, *, plant: Robot | None = None,
         if progress is not None:
             progress(k + 1, len(poses))
     return out
+
+
+#: |lambda| above 1 + this counts as growing (the cables' creep and a free motor give
+#: eigenvalues at 1 to within round-off)
+UNIT_CIRCLE_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class GainMargin:
+    """The range of a uniform scale k of all inner controllers' outputs (C, D -> k C, k D)
+    over which the coupled arm is stable.
+
+    Attributes
+    ----------
+    poses : (K, n) the poses checked [rad]
+    lower, upper : (K,) per pose, the stable interval of k nearest to 1 (containing it if
+        the design is stable there); NaN if no k in the searched range is stable
+    scale_max : the largest scale searched
+    """
+
+    poses: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    scale_max: float
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The scales stable at every pose: (max lower, min upper); empty if lower >
+        upper or NaN."""
+        return float(np.max(self.lower)), float(np.min(self.upper))
+
+    @property
+    def stable_as_designed(self) -> bool:
+        """k = 1 is stable at every pose."""
+        lo, hi = self.interval
+        return bool(lo < 1.0 < hi)
+
+    def describe(self) -> str:
+        """One line: the stable range of the inner-gain scale along the poses."""
+        lo, hi = self.interval
+        n = len(self.poses)
+        if not (lo < hi):
+            return (f"inner gains: no common stable scale in (0, {self.scale_max:g}] over "
+                    f"the {n} poses")
+        top = "beyond the searched range" if hi >= self.scale_max else f"{hi:.3g}"
+        head = ("stable as designed" if self.stable_as_designed
+                else "UNSTABLE as designed")
+        return (f"inner gains: {head}; stable at all {n} poses for scales "
+                f"{lo:.3g} to {top} x the synthesised gains")
+
+
+def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = None,
+                      scale_max: float = 4.0, substeps: int = 3,
+                      cable_damping_time: float = CABLE_DAMPING_TIME,
+                      progress=None) -> GainMargin:
+    """The range of the uniform inner-gain scale k over which the linearised closed loop
+    (as :func:`closed_loop_modes`) has no growing mode, at each pose ((K, n) [rad]).
+
+    The inner controllers enter the period map only through their output, so its
+    Jacobian is affine in k: Phi(k) = Phi(1) + (k - 1) (Phi(2) - Phi(1)), exact at the
+    equilibrium (which does not depend on k).  Phi is built at k = 1 and 2, the spectral
+    radius searched on a grid of k in (0, ``scale_max``], and the ends of the stable
+    interval nearest to k = 1 refined by bisection (to 1e-4 relative).  Too little gain is
+    unstable too: the arm then hangs on integrating inner loops that react too slowly.
+
+    Returns
+    -------
+    GainMargin
+    """
+    poses = np.atleast_2d(np.asarray(poses, float))
+    one = Linearisation(design, plant, substeps, cable_damping_time)
+    two = Linearisation(design.with_(inner=tuple(c.scaled(2.0) for c in design.inner)),
+                        plant, substeps, cable_damping_time)
+    grid = np.linspace(0.0, scale_max, 161)[1:]
+    lower = np.full(len(poses), np.nan)
+    upper = np.full(len(poses), np.nan)
+    for k_pose, q in enumerate(poses):
+        phi1, phi2 = one.jacobian(q), two.jacobian(q)
+        slope = phi2 - phi1
+
+        def stable(k, phi1=phi1, slope=slope):
+            lam = np.linalg.eigvals(phi1 + (k - 1.0) * slope)
+            return bool(np.max(np.abs(lam)) <= 1.0 + UNIT_CIRCLE_TOLERANCE)
+
+        def edge(inside, outside):
+            while abs(outside - inside) > 1e-4 * max(inside, outside):
+                mid = 0.5 * (inside + outside)
+                inside, outside = (mid, outside) if stable(mid) else (inside, mid)
+            return inside
+
+        ok = np.array([stable(k) for k in grid])
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            near = idx[np.argmin(np.abs(grid[idx] - 1.0))]
+            a = near
+            while a > 0 and ok[a - 1]:
+                a -= 1
+            b = near
+            while b < len(grid) - 1 and ok[b + 1]:
+                b += 1
+            lower[k_pose] = edge(grid[a], grid[a - 1] if a > 0 else 0.0)
+            upper[k_pose] = grid[b] if b == len(grid) - 1 else edge(grid[b], grid[b + 1])
+        if progress is not None:
+            progress(k_pose + 1, len(poses))
+    return GainMargin(poses=poses, lower=lower, upper=upper, scale_max=float(scale_max))

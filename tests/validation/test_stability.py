@@ -9,7 +9,12 @@ import pytest
 
 from cdhr_design.simulation.sampled import simulate_sampled
 from cdhr_design.validation.design import synthesised_design
-from cdhr_design.validation.stability import Linearisation, closed_loop_modes, modes_along
+from cdhr_design.validation.stability import (
+    Linearisation,
+    closed_loop_modes,
+    inner_gain_margin,
+    modes_along,
+)
 from cdhr_design.validation.validate import CABLE_DAMPING_TIME
 
 POSE = np.array([0.3, 0.1])
@@ -78,3 +83,16 @@ def test_synthesised_design_is_stable_and_a_kick_rings_down(design):
     assert freq[np.argmax(spec)] == pytest.approx(ringing.frequency_hz, rel=0.03)
     with pytest.raises(ValueError, match="angles"):
         closed_loop_modes(design, [0.1, 0.2, 0.3])
+
+
+def test_inner_gain_margin_brackets_the_loss_of_stability(design):
+    """The affine gain scan agrees with direct linearisations of rescaled designs: just
+    inside its upper limit the loop is stable, just outside it grows (measured limit
+    1.24 on the rig: the 3x design of the first test lies beyond it)."""
+    gm = inner_gain_margin(design, [POSE])
+    assert gm.stable_as_designed and "stable as designed" in gm.describe()
+    lo, hi = gm.interval
+    assert 1.05 < hi < 3.0 and lo < 0.5
+    for factor, stable in ((0.99, True), (1.01, False)):
+        scaled = design.with_(inner=tuple(c.scaled(factor * hi) for c in design.inner))
+        assert closed_loop_modes(scaled, POSE).stable is stable
