@@ -381,15 +381,15 @@ def _design_from_args(args):
     return design
 
 
-def _write_outputs(args, result, figure: str) -> None:
-    """``--json`` (the result's to_json) and ``--plot DIR`` (its figure) of validate and
-    robustness."""
+def _write_outputs(args, result, figure: str, extra: dict | None = None) -> None:
+    """``--json`` (the result's to_json, updated with ``extra``) and ``--plot DIR`` (its
+    figure) of validate and robustness."""
     from pathlib import Path
 
     from .synthesis.export import write_json
 
     if args.json:
-        write_json(args.json, result.to_json())
+        write_json(args.json, {**result.to_json(), **(extra or {})})
         print(f"wrote {args.json}")
     if args.plot:
         path = Path(args.plot) / figure
@@ -401,6 +401,20 @@ def _cmd_validate(args) -> int:
     from .validation.validate import ValidationError, validate
 
     _robot, traj, design, hw = _run_setup(args)
+    margin = None
+    if args.modes:
+        import numpy as np
+
+        from .validation.stability import closed_loop_modes, inner_gain_margin
+
+        n = design.robot.n_joints
+        at = traj.hold + np.linspace(0.0, traj.move_time, args.modes)
+        poses = traj.samples(at)[:, :n]
+        print(f"linearised closed loop at {args.modes} poses along the trajectory "
+              "(frictionless sliding drive, ideal hardware) ...", flush=True)
+        margin = inner_gain_margin(design, poses)
+        print(closed_loop_modes(design, poses[0]).table())
+        print(margin.describe())
     try:
         report = validate(design, traj, hardware=hw)
     except (ValidationError, ValueError) as exc:
@@ -408,7 +422,13 @@ def _cmd_validate(args) -> int:
     print(report.table())
     for note in report.notes:
         print(f"  {note}")
-    _write_outputs(args, report, "validation.png")
+    extra = None
+    if margin is not None:
+        lo, hi = margin.interval
+        extra = {"linearised": {"stable_as_designed": margin.stable_as_designed,
+                                "stable_inner_gain_scales": [lo, hi],
+                                "poses": len(margin.poses)}}
+    _write_outputs(args, report, "validation.png", extra)
     if not report.passed:
         print("validation failed: " + ", ".join(m.name for m in report.failing),
               file=sys.stderr)
@@ -606,6 +626,10 @@ def build_parser() -> argparse.ArgumentParser:
     pv = sub.add_parser("validate", help="closed-loop validation of a cascade design on the "
                         "nonlinear model (exit 0 only if every requirement passes)")
     _add_design_args(pv)
+    pv.add_argument("--modes", type=int, nargs="?", const=11, default=0, metavar="POSES",
+                    help="also linearise the closed loop at POSES poses along the trajectory "
+                    "(default 11): its least stable modes and the stable range of the inner "
+                    "gains")
     pv.add_argument("--json", help="metrics and verdict as JSON")
     pv.add_argument("--plot", help="directory for the figure")
     pv.set_defaults(func=_cmd_validate)

@@ -227,7 +227,9 @@ def trajectory_runs(robot: Robot, design=None) -> dict:
     Fig. 1.3 comparison of a rigid-model plan and the elastic-aware optimal one, both run
     open loop on the elastic robot (N = 40 intervals to stay within the report's time),
     and, given the robot's cascade ``design``, the optimal plan's joint path followed in
-    closed loop (compiled when gcc is there)."""
+    closed loop (compiled when gcc is there), with the closed loop linearised along the
+    path; if that finds the design unstable there, the replay again with the inner gains
+    scaled into the range stable along the path (0.8 x its upper end)."""
     import shutil
 
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
@@ -236,11 +238,21 @@ def trajectory_runs(robot: Robot, design=None) -> dict:
     sc = load_scenario("manhole_inspection")
     plan = plan_kinematic(sc, robot, dt=0.02)
     comparison = elasticity_comparison(sc, plan=plan, intervals=40)
-    closed = None
+    closed = scaled = None
     if design is not None:
-        closed = closed_loop_replay(comparison.ocp, design,
-                                    compile_c=shutil.which("gcc") is not None)
-    return {"plan": plan, "comparison": comparison, "closed_loop": closed}
+        cc = shutil.which("gcc") is not None
+        closed = closed_loop_replay(comparison.ocp, design, compile_c=cc)
+        margin = closed.gain_margin
+        lo, hi = margin.interval if margin is not None else (np.nan, np.nan)
+        if margin is not None and not margin.stable_as_designed and lo < hi < 1.0:
+            # the same cascade with its inner gains inside the range stable along the path
+            k = round(0.8 * hi, 2) if 0.8 * hi > lo else 0.5 * (lo + hi)
+            scaled = closed_loop_replay(
+                comparison.ocp, design.with_(inner=tuple(c.scaled(k) for c in design.inner)),
+                compile_c=cc)
+            scaled = (k, scaled)
+    return {"plan": plan, "comparison": comparison, "closed_loop": closed,
+            "closed_loop_scaled": scaled}
 
 
 def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:

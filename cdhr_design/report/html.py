@@ -335,14 +335,32 @@ def _trajectory_html(data: ReportData) -> str:
         return ""
     esc = html.escape
     closed = t.get("closed_loop")
-    closed_html = [] if closed is None else [
-        "<h3>The optimal plan followed in closed loop</h3>",
-        "<p>The elastic-aware plan's joint path as the reference of the six-joint cascade "
-        "(section 8: synthesised inner loops, B.13 outer gains) on the validator's model. "
-        "The cascade tracks joint angles with the soft outer loop of 3.16, so the joint "
-        "errors of section 8 add up along the 3 m arm: the open-loop optimal voltages "
-        "follow the path far better than this feedback alone.</p>",
-        f"<pre>{esc(closed.table())}</pre>"]
+    closed_html = []
+    if closed is not None:
+        closed_html = [
+            "<h3>The optimal plan followed in closed loop</h3>",
+            "<p>The elastic-aware plan's joint path as the reference of the six-joint cascade "
+            "(section 8: inner loops synthesised joint by joint, B.13 outer gains) on the "
+            "validator's model. The closed loop is also linearised at poses along the path "
+            "(the validator's sampled loop without limits and quantisation, the drive "
+            "sliding without friction: <code>cdhr validate --modes</code>), which gives the "
+            "range of a common scale of the inner gains that is stable at every pose.</p>",
+            f"<pre>{esc(closed.table())}</pre>"]
+        margin = closed.gain_margin
+        scaled = t.get("closed_loop_scaled")
+        if margin is not None and not margin.stable_as_designed:
+            closed_html.append(
+                "<p>The inner loops, each synthesised on its own joint with the link side "
+                "fixed (chapter 3), are not stable together on this arm: they destabilise a "
+                "mode of the coupled structure, and the run above is that oscillation, held "
+                "by the voltage and current limits (see the saturation times of "
+                "<code>cdhr plan --closed-loop</code>). The soft outer loop is not the cause: "
+                "its gains do not move the unstable mode.</p>")
+        if scaled is not None:
+            k, run = scaled
+            closed_html += [
+                f"<p>The same cascade with every inner gain scaled by {k:g} (inside the "
+                "stable range):</p>", f"<pre>{esc(run.table())}</pre>"]
     return "\n".join([
         "<h2>9. Inspection trajectory (section 1.2.2)</h2>",
         "<p>The built-in <code>manhole_inspection</code> scenario (assumed coordinates, "

@@ -4,7 +4,11 @@ deviation that results -- the counterpart of the open-loop replays of :mod:`.ocp
 
 The cascade tracks joint angles; what the task needs is the end effector on its path.
 The deviation measured here is therefore the whole chain's: joint tracking errors of the
-soft outer loop (3.16), cable elasticity between motor and joint, friction.
+soft outer loop (3.16), cable elasticity between motor and joint, friction -- and, on a
+long arm, whether the joints' force loops (each designed on its own joint) are stable
+together: the replay also linearises the closed loop at poses along the path
+(:func:`~cdhr_design.validation.stability.inner_gain_margin`) and reports the range of
+inner-gain scales that is stable at all of them.
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ class ClosedLoopReplay:
     report : the validator's report of the run (joint and force errors, limits)
     source : what was tracked (``"kinematic plan"`` or ``"OCP plan (...)"``)
     time_scale : the uniform slow-down applied to respect the motors' nominal speed [-]
+    gain_margin : the linearised closed loop at poses along the path
+        (:class:`~cdhr_design.validation.stability.GainMargin`), or None
     """
 
     t: np.ndarray
@@ -45,18 +51,29 @@ class ClosedLoopReplay:
     report: object = field(repr=False)
     source: str = ""
     time_scale: float = 1.0
+    gain_margin: object = field(default=None, repr=False)
 
     def table(self) -> str:
         """One line of deviations [mm]."""
         slow = f", {self.time_scale:.3g} x slower" if self.time_scale != 1.0 else ""
-        return (f"closed loop ({self.source}{slow}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
+        line = (f"closed loop ({self.source}{slow}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
                 f"{1e3 * self.max_deviation:.2f} mm along the path, "
                 f"{1e3 * self.target_deviation:.2f} mm at the target, "
                 f"{1e3 * self.final_deviation:.2f} mm after the rest")
+        if self.gain_margin is not None:
+            line += f"\n  linearised along the path: {self.gain_margin.describe()}"
+        return line
 
     def to_dict(self) -> dict:
         """Summary as JSON-ready data (SI units)."""
+        margin = None
+        if self.gain_margin is not None:
+            lo, hi = self.gain_margin.interval
+            margin = {"stable_as_designed": self.gain_margin.stable_as_designed,
+                      "stable_inner_gain_scales": [lo, hi],
+                      "poses": len(self.gain_margin.poses)}
         return {"source": self.source, "time_scale": self.time_scale,
+                "linearised": margin,
                 "rms_deviation_m": self.rms_deviation,
                 "max_deviation_m": self.max_deviation,
                 "target_deviation_m": self.target_deviation,
@@ -85,7 +102,7 @@ def joint_path(plan) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, object,
 
 def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requirements=None,
                        hold: float = 1.0, rest: float = 3.0, compile_c: bool = False,
-                       slow_down: bool = True) -> ClosedLoopReplay:
+                       slow_down: bool = True, stability_poses: int = 11) -> ClosedLoopReplay:
     """Run ``design`` tracking the joint path of ``plan`` on the validator's model.
 
     Parameters
@@ -99,6 +116,9 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
     slow_down : if the path needs a motor beyond its nominal speed (an OCP bounds the
         voltage, not the speed), follow it uniformly slower by the factor needed
         (:attr:`ClosedLoopReplay.time_scale`); False: refuse it
+    stability_poses : poses along the path (evenly in time) at which the closed loop is
+        linearised (:func:`~cdhr_design.validation.stability.inner_gain_margin`);
+        0: none
 
     Returns
     -------
@@ -125,10 +145,16 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
             path = path.time_scaled(factor)
             scale /= factor
     report = validate(design, path, requirements, hardware=hardware, compile_c=compile_c)
+    margin = None
+    if stability_poses > 0:
+        from ..validation.stability import inner_gain_margin
+
+        at = np.linspace(0.0, path.move_time, int(stability_poses)) + hold
+        margin = inner_gain_margin(design, path.samples(at)[:, :design.robot.n_joints])
     if report.ee.shape[0] == 0:
         nan = float("nan")
         return ClosedLoopReplay(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0),
-                                nan, nan, nan, nan, report, label, factor)
+                                nan, nan, nan, nan, report, label, factor, margin)
     base = np.asarray(ref.base, float)
     ee = report.ee @ base[:3, :3].T + base[:3, 3]
     tau = report.t - hold
@@ -142,4 +168,5 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
         t=tau, ee=ee, ee_ref=ee_ref, deviation=dev,
         rms_deviation=float(np.sqrt(np.mean(dev[on_path] ** 2))),
         max_deviation=float(dev[on_path].max()), target_deviation=float(dev[k_end]),
-        final_deviation=float(dev[-1]), report=report, source=label, time_scale=factor)
+        final_deviation=float(dev[-1]), report=report, source=label, time_scale=factor,
+        gain_margin=margin)

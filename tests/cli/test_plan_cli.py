@@ -20,10 +20,14 @@ def test_plan_example_with_optimise_and_closed_loop(tmp_path, capsys):
     cl = doc["closed_loop"]
     assert 0 < cl["rms_deviation_m"] <= cl["max_deviation_m"] < 3.0    # within the reach
     assert cl["time_scale"] >= 1.0 and "passed" in cl["validation"]
+    lin = cl["linearised"]
+    lo, hi = lin["stable_inner_gain_scales"]
+    assert lin["poses"] == 11 and lin["stable_as_designed"] == (lo < 1.0 < hi)
     assert out.stat().st_size > 0
     text = capsys.readouterr().out
     assert "all checks passed: yes" in text and "Solve_Succeeded" in text
     assert "open loop on the full model" in text and "closed loop (OCP plan" in text
+    assert "linearised along the path: inner gains" in text
 
 
 def test_plan_unreachable_checkpoint_is_one_line_and_writes_nothing(tmp_path, capsys):
