@@ -70,7 +70,8 @@ def _cmd_report(args) -> int:
     robot = params.load_robot(args.robot)
     print(f"cdhr report: {robot.name} ({robot.n_joints} joints) -> {args.out}/index.html",
           flush=True)
-    data = build_report(robot, fast=args.fast)
+    data = build_report(robot, fast=args.fast, progress=lambda name, sec: print(
+        f"  {name.replace('_', ' ')}: {sec:.1f} s", flush=True))
     index = write_report(data, args.out)
     osc = data.modes.oscillatory_modes
     print(f"  rest pose q = {np.array2string(data.rest_pose, precision=4)} rad")

@@ -150,7 +150,8 @@ def rest_state(system: System, q_guess) -> np.ndarray:
 
 
 def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
-                 step_joint: int | None = None, voltage: float = 12.0) -> ReportData:
+                 step_joint: int | None = None, voltage: float = 12.0,
+                 progress=None) -> ReportData:
     """Compute the report of a robot (default the prototype of Table A.4).
 
     Parameters
@@ -162,19 +163,26 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         Actuator receiving the voltage step (default the last one).
     voltage : float
         Step amplitude [V].
+    progress : callable, optional
+        ``progress(section, seconds)`` as each section is done.
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
     timings = {}
+
+    def done(name: str, since: float) -> None:
+        timings[name] = time.perf_counter() - since
+        if progress is not None:
+            progress(name, timings[name])
     t0 = time.perf_counter()
     full = robots.build(robot)                       # exact friction law, 2.40
-    timings["build"] = time.perf_counter() - t0
+    done("build", t0)
     t0 = time.perf_counter()
     x_rest = rest_state(full, default_rest_guess(robot))
     n = robot.n_joints
     q_rest = x_rest[full.component_states["chain"]][:n]
     forces = {k: full.output(f"cables.{k}", x_rest) for k in ("dF", "F1", "F2")}
     modes = modal_analysis(full, x_rest)
-    timings["rest_pose_and_modes"] = time.perf_counter() - t0
+    done("rest_pose_and_modes", t0)
     # open-loop voltage step (Karnopp stick-slip for the screw-nut: the exact sign law
     # chatters at rest and the stiff integrator gives up)
     t0 = time.perf_counter()
@@ -196,26 +204,26 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     audit = energy_audit(res)
     step = StepRun(joint=j, voltage=voltage, t_on=t_on, t_off=t_off, result=res,
                    audit=audit, friction_law=law)
-    timings["step_simulation"] = time.perf_counter() - t0
+    done("step_simulation", t0)
     t0 = time.perf_counter()
     variants = tuple(_variant_checks(robot, samples=8 if fast else 64))
-    timings["power_balance"] = time.perf_counter() - t0
+    done("power_balance", t0)
     t0 = time.perf_counter()
     ident = identification_runs(fast=fast)
-    timings["identification"] = time.perf_counter() - t0
+    done("identification", t0)
     t0 = time.perf_counter()
     pulleys = pulley_designs(robot)
-    timings["pulleys"] = time.perf_counter() - t0
+    done("pulleys", t0)
     t0 = time.perf_counter()
     inner = inner_loop_designs(robot)
-    timings["inner_loops"] = time.perf_counter() - t0
+    done("inner_loops", t0)
     t0 = time.perf_counter()
     val = validation_runs(robot, inner, samples=24 if fast else 200) if inner else None
-    timings["validation"] = time.perf_counter() - t0
+    done("validation", t0)
     t0 = time.perf_counter()
     traj = trajectory_runs(robot, design=(val or {}).get("six_joint_design")) \
         if robot.name == "planar6_ansaldo" else None
-    timings["trajectory"] = time.perf_counter() - t0
+    done("trajectory", t0)
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step, variants=variants,
                       timings=timings, identification=ident, pulleys=pulleys,
@@ -249,7 +257,7 @@ def trajectory_runs(robot: Robot, design=None) -> dict:
             k = round(0.8 * hi, 2) if 0.8 * hi > lo else 0.5 * (lo + hi)
             scaled = closed_loop_replay(
                 comparison.ocp, design.with_(inner=tuple(c.scaled(k) for c in design.inner)),
-                compile_c=cc)
+                compile_c=cc, stability_poses=0)
             scaled = (k, scaled)
     return {"plan": plan, "comparison": comparison, "closed_loop": closed,
             "closed_loop_scaled": scaled}

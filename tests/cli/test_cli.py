@@ -59,6 +59,7 @@ def test_bad_parameter_file_exits_with_one_line(tmp_path, case):
 def test_report_fast_writes_everything(tmp_path, capsys, robot, n_modes):
     out = tmp_path / "rep"
     assert main(["report", "--robot", robot, "--out", str(out), "--fast"]) == 0
+    assert "  step simulation: " in capsys.readouterr().out     # progress per section
     for f in ("index.html", "summary.json", "step_response.png", "modes.png",
               "energy_audit.png"):
         assert (out / f).stat().st_size > 0
