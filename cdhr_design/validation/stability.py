@@ -297,8 +297,9 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
     The inner controllers enter the period map only through their output, so its
     Jacobian is affine in k: Phi(k) = Phi(1) + (k - 1) (Phi(2) - Phi(1)), exact at the
     equilibrium (which does not depend on k).  Phi is built at k = 1 and 2, the spectral
-    radius searched on a grid of k in (0, ``scale_max``], and the ends of the stable
-    interval nearest to k = 1 refined by bisection (to 1e-4 relative).  Too little gain is
+    radius searched on a grid of 160 values of k in (0, ``scale_max``] (a stable interval
+    narrower than its step can be missed), and the ends of the stable interval nearest to
+    k = 1 refined by bisection (to 1e-4 relative).  Too little gain is
     unstable too: the arm then hangs on integrating inner loops that react too slowly.
 
     Returns
