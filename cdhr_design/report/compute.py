@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, fields
 
+import control
 import numpy as np
 
 from ..models import robots
@@ -221,7 +222,7 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     val = validation_runs(robot, inner, samples=24 if fast else 200) if inner else None
     done("validation", t0)
     t0 = time.perf_counter()
-    traj = trajectory_runs(robot, design=(val or {}).get("six_joint_design")) \
+    traj = trajectory_runs(robot, design=(val or {}).get("six_joint_design"), inner=inner) \
         if robot.name == "planar6_ansaldo" else None
     done("trajectory", t0)
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
@@ -230,14 +231,15 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                       inner_loops=inner, validation=val, trajectory=traj)
 
 
-def trajectory_runs(robot: Robot, design=None) -> dict:
+def trajectory_runs(robot: Robot, design=None, inner=()) -> dict:
     """The built-in inspection scenario (section 1.2.2): the kinematic plan and the
     Fig. 1.3 comparison of a rigid-model plan and the elastic-aware optimal one, both run
     open loop on the elastic robot (N = 40 intervals to stay within the report's time),
     and, given the robot's cascade ``design``, the optimal plan's joint path followed in
     closed loop (compiled when gcc is there), with the closed loop linearised along the
     path; if that finds the design unstable there, the replay again with the inner gains
-    scaled into the range stable along the path (0.8 x its upper end)."""
+    scaled into the range stable along the path (0.8 x its upper end), and Table 3.1
+    checked for the scaled loops of the joints designed in ``inner`` (InnerLoopDesigns)."""
     import shutil
 
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
@@ -258,7 +260,14 @@ def trajectory_runs(robot: Robot, design=None) -> dict:
             scaled = closed_loop_replay(
                 comparison.ocp, design.with_(inner=tuple(c.scaled(k) for c in design.inner)),
                 compile_c=cc, stability_poses=0)
-            scaled = (k, scaled)
+            from ..synthesis.inner import Requirements, verify
+
+            table31 = {}
+            for d in inner:
+                ver = verify(control.ss(d.reduced) * k, d.plants.loop, Requirements())
+                table31[d.joint] = [c.name for c in ver.checks if not c.passed] \
+                    if ver.stable else ["stability"]
+            scaled = (k, scaled, table31)
     return {"plan": plan, "comparison": comparison, "closed_loop": closed,
             "closed_loop_scaled": scaled}
 

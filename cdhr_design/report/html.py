@@ -354,13 +354,22 @@ def _trajectory_html(data: ReportData) -> str:
                 "fixed (chapter 3), are not stable together on this arm: they destabilise a "
                 "mode of the coupled structure, and the run above is that oscillation, held "
                 "by the voltage and current limits (see the saturation times of "
-                "<code>cdhr plan --closed-loop</code>). The soft outer loop is not the cause: "
-                "its gains do not move the unstable mode.</p>")
+                "<code>cdhr plan --closed-loop</code>).</p>")
         if scaled is not None:
-            k, run = scaled
+            k, run, table31 = scaled
             closed_html += [
                 f"<p>The same cascade with every inner gain scaled by {k:g} (inside the "
                 "stable range):</p>", f"<pre>{esc(run.table())}</pre>"]
+            failing = {j: f for j, f in table31.items() if f}
+            if failing:
+                closed_html.append(
+                    "<p>Scaled so, the inner loops no longer meet Table 3.1 on their own "
+                    "joint plants (" + "; ".join(
+                        f"J{j}: {', '.join(f)}" for j, f in sorted(failing.items())) +
+                    "): on this arm the per-joint requirements and the stability of the "
+                    "coupled arm in its extended poses conflict. Scaling is the linear "
+                    "analysis's diagnosis, not a design; an inner-loop synthesis on the "
+                    "coupled plant is not in this toolkit.</p>")
     return "\n".join([
         "<h2>9. Inspection trajectory (section 1.2.2)</h2>",
         "<p>The built-in <code>manhole_inspection</code> scenario (assumed coordinates, "
