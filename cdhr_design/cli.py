@@ -412,7 +412,8 @@ def _cmd_validate(args) -> int:
         at = traj.hold + np.linspace(0.0, traj.move_time, args.modes)
         poses = traj.samples(at)[:, :n]
         print(f"linearised closed loop at {args.modes} poses along the trajectory "
-              "(frictionless sliding drive, ideal hardware) ...", flush=True)
+              "(frictionless sliding drive, sensors without rounding or noise, no limits)"
+              " ...", flush=True)
         margin = inner_gain_margin(design, poses)
         print(closed_loop_modes(design, poses[0]).table())
         print(margin.describe())

@@ -44,6 +44,10 @@ class HardwareModel:
         Measured tension clipped to [0, F_max] of Table A.3.
     encoder_bits : int or None
         Encoder resolution (18 bits, appendix A.3); None: exact angles and velocities.
+    encoder_rounding : bool
+        Round the angles to the encoder step (default); False keeps the sampled angles
+        exact but the velocity still the backward difference of the samples (for
+        linearisation: rounding has no derivative).
     seed : int
         Seed of the sensor noise.
     """
@@ -54,6 +58,7 @@ class HardwareModel:
     force_adc: bool = True
     force_range: bool = True
     encoder_bits: int | None = 18
+    encoder_rounding: bool = True
     seed: int = 0
 
     @classmethod
@@ -70,7 +75,9 @@ class HardwareModel:
                                        self.force_noise_N > 0),
                                       ("16-bit force ADC", self.force_adc),
                                       ("force range", self.force_range),
-                                      (f"{self.encoder_bits}-bit encoders",
+                                      (f"{self.encoder_bits}-bit encoders"
+                                       + ("" if self.encoder_rounding else
+                                          " (not rounded)"),
                                        self.encoder_bits is not None)) if flag]
         return ", ".join(on) if on else "ideal hardware"
 
@@ -145,7 +152,7 @@ class Sensors:
         sample (1) or not (0) (CasADi expressions)."""
         if self.q_step is None:
             return q, qdot
-        qq = ca.floor(q / self.q_step + 0.5) * self.q_step
+        qq = ca.floor(q / self.q_step + 0.5) * self.q_step if self.hw.encoder_rounding else q
         return qq, started * (qq - q_prev) / self.dt
 
     def forces(self, F1: np.ndarray, F2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -15,12 +15,13 @@ and its eigenvalues give the modes: |lambda| > 1 grows, by the factor |lambda| p
 Each eigenvalue is read as a continuous mode, s = ln(lambda) / T (frequency, damping
 ratio), with the joints that move in it.
 
-What is linearised: the hardware without quantisation (rounding has no derivative) and
-without limits (the analysis is about small motions), and the drive **sliding without
-friction**: at rest the Karnopp friction sticks and locks the motors (then nothing can
-oscillate), in motion the Coulomb torque is constant for a direction of motion and drops
-out of the linearisation; its dependence on the cable tensions (2.22) is left out.  So the
-modes are those of the robot while it moves -- what a slow path sees pose by pose.
+What is linearised: the hardware without quantisation (rounding has no derivative; the
+velocity is still the encoders' backward difference) and without limits (the analysis is
+about small motions), and the drive **sliding without friction**: at rest the Karnopp
+friction sticks and locks the motors (then nothing can oscillate), in motion the Coulomb
+torque is constant for a direction of motion and drops out of the linearisation; its
+dependence on the cable tensions (2.22) is left out.  So the modes are those of the robot
+while it moves -- what a slow path sees pose by pose.
 """
 
 from __future__ import annotations
@@ -36,6 +37,11 @@ from .cascade import CascadeController
 from .design import CascadeDesign, joint_numbers
 from .hardware import HardwareModel
 from .validate import CABLE_DAMPING_TIME, rest_state
+
+#: the sensors of the validator without rounding, noise, range or actuator limits
+LINEARISED_HARDWARE = HardwareModel(current_limit=False, voltage_limit=False,
+                                    force_noise_N=0.0, force_adc=False, force_range=False,
+                                    encoder_bits=18, encoder_rounding=False)
 
 __all__ = ["ClosedLoopMode", "ClosedLoopModes", "GainMargin", "Linearisation",
            "closed_loop_modes", "inner_gain_margin", "modes_along"]
@@ -109,7 +115,8 @@ class ClosedLoopModes:
 
 
 class Linearisation:
-    """The period map of a design on a plant (frictionless drive, ideal hardware), built
+    """The period map of a design on a plant (frictionless drive, linearisable hardware:
+    :data:`LINEARISED_HARDWARE`), built
     once and linearised at any pose: :meth:`equilibrium`, :meth:`at`."""
 
     def __init__(self, design: CascadeDesign, plant: Robot | None, substeps: int,
@@ -125,7 +132,7 @@ class Linearisation:
         opts = robots.ModelOptions(actuator="torque_mode", friction=False,
                                    cable_damping_time=cable_damping_time, pulleys=pulleys)
         self.system = robots.build(self.plant, opts)
-        self.ctrl = CascadeController(design, HardwareModel.ideal())
+        self.ctrl = CascadeController(design, LINEARISED_HARDWARE)
         self.dt = 1.0 / design.rate
         period = _period(self.system, self.ctrl.function, self.ctrl.measurements, self.dt,
                          substeps)
@@ -205,8 +212,8 @@ def closed_loop_modes(design: CascadeDesign, q, *, plant: Robot | None = None,
                       substeps: int = 3,
                       cable_damping_time: float = CABLE_DAMPING_TIME) -> ClosedLoopModes:
     """The sampled closed loop of ``design`` linearised at the static equilibrium of pose
-    ``q`` [rad] (module docstring: ideal sensors, no limits, the drive sliding without
-    friction).
+    ``q`` [rad] (module docstring: sensors without rounding or noise, no limits, the drive
+    sliding without friction).
 
     Parameters
     ----------

@@ -95,7 +95,7 @@ def test_validate_exits_nonzero_for_a_bad_design_and_names_the_requirement(tmp_p
     """`cdhr validate` gates a design: the inner gain x10 goes into a voltage-limited
     limit cycle, exit 3, the JSON and stderr name the failed requirements. ``--modes``
     says why: the linearised loop is unstable, and stable only below a tenth of the
-    synthesised design's own limit of 1.24 (tests/validation/test_stability.py)."""
+    synthesised design's own limit of 1.26 (tests/validation/test_stability.py)."""
     out = tmp_path / "v.json"
     rc = main(["validate", "--trajectory", "0:0.05:0.02:0.01", "--inner-gain", "10",
                "--modes", "3", "--json", str(out)])
@@ -103,7 +103,7 @@ def test_validate_exits_nonzero_for_a_bad_design_and_names_the_requirement(tmp_p
     doc = json.loads(out.read_text())
     lin = doc["linearised"]
     assert not lin["stable_as_designed"] and lin["poses"] == 3
-    assert lin["stable_inner_gain_scales"][1] == pytest.approx(0.124, rel=0.02)
+    assert lin["stable_inner_gain_scales"][1] == pytest.approx(0.126, rel=0.02)
     cap = capsys.readouterr()
     assert "UNSTABLE as designed" in cap.out
     assert not doc["passed"] and "saturation time J5" in doc["failing"]

@@ -92,5 +92,5 @@ def test_closed_loop_replay_of_a_path_on_the_rig(design):
     bound = reach * np.abs(rep.q[k] - rep.q_ref[k]).sum(axis=1)
     assert np.all(joint_made <= bound + 1e-12) and cl.max_deviation > 0
     assert cl.rms_deviation <= cl.max_deviation
-    # linearised along the path, the rig's synthesised cascade is stable (gain margin 1.24)
+    # linearised along the path, the rig's synthesised cascade is stable (gain margin 1.26)
     assert cl.gain_margin.stable_as_designed and "stable as designed" in cl.table()

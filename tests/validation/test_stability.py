@@ -88,7 +88,7 @@ def test_synthesised_design_is_stable_and_a_kick_rings_down(design):
 def test_inner_gain_margin_brackets_the_loss_of_stability(design):
     """The affine gain scan agrees with direct linearisations of rescaled designs: just
     inside its upper limit the loop is stable, just outside it grows (measured limit
-    1.24 on the rig: the 3x design of the first test lies beyond it)."""
+    1.26 on the rig: the 3x design of the first test lies beyond it)."""
     gm = inner_gain_margin(design, [POSE])
     assert gm.stable_as_designed and "stable as designed" in gm.describe()
     lo, hi = gm.interval
