@@ -110,6 +110,10 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
             for kind in ("scenario", "strip"):
                 data.trajectory["plan"].plot(kind, tmp / f"plan_{kind}.png")
             data.trajectory["comparison"].plot(path=tmp / "elasticity.png")
+            closed = data.trajectory.get("closed_loop")
+            if closed is not None and closed.gain_margin is not None:
+                closed.gain_margin.plot(tmp / "closed_loop_gain_margin.png",
+                                        title="six-joint cascade linearised along the plan")
             plt.close("all")
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
@@ -347,6 +351,9 @@ def _trajectory_html(data: ReportData) -> str:
             "range of a common scale of the inner gains that is stable at every pose.</p>",
             f"<pre>{esc(closed.table())}</pre>"]
         margin = closed.gain_margin
+        if margin is not None:
+            closed_html.append('<img src="closed_loop_gain_margin.png" '
+                               'alt="stable inner-gain scales along the path">')
         scaled = t.get("closed_loop_scaled")
         if margin is not None and not margin.stable_as_designed:
             closed_html.append(

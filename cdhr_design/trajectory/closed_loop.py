@@ -150,7 +150,8 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
         from ..validation.stability import inner_gain_margin
 
         at = np.linspace(0.0, path.move_time, int(stability_poses)) + hold
-        margin = inner_gain_margin(design, path.samples(at)[:, :design.robot.n_joints])
+        margin = inner_gain_margin(design, path.samples(at)[:, :design.robot.n_joints],
+                                   times=at - hold)
     if report.ee.shape[0] == 0:
         nan = float("nan")
         return ClosedLoopReplay(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0),

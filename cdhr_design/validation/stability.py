@@ -261,12 +261,20 @@ class GainMargin:
     lower, upper : (K,) per pose, the stable interval of k nearest to 1 (containing it if
         the design is stable there); NaN if no k in the searched range is stable
     scale_max : the largest scale searched
+    times : (K,) times of the poses along a path [s], or None
     """
 
     poses: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
     scale_max: float
+    times: np.ndarray | None = None
+
+    def plot(self, path=None, **kw):
+        """The stable band per pose (:func:`~cdhr_design.plotting.stability.plot_gain_margin`)."""
+        from ..plotting.stability import plot_gain_margin
+
+        return plot_gain_margin(self, path, **kw)
 
     @property
     def interval(self) -> tuple[float, float]:
@@ -297,7 +305,7 @@ class GainMargin:
 def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = None,
                       scale_max: float = 4.0, substeps: int = 3,
                       cable_damping_time: float = CABLE_DAMPING_TIME,
-                      progress=None) -> GainMargin:
+                      times=None, progress=None) -> GainMargin:
     """The range of the uniform inner-gain scale k over which the linearised closed loop
     (as :func:`closed_loop_modes`) has no growing mode, at each pose ((K, n) [rad]).
 
@@ -308,6 +316,7 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
     narrower than its step can be missed), and the ends of the stable interval nearest to
     k = 1 refined by bisection (to 1e-4 relative).  Too little gain is
     unstable too: the arm then hangs on integrating inner loops that react too slowly.
+    ``times`` [s], if given, label the poses (figures).
 
     Returns
     -------
@@ -348,4 +357,5 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
             upper[k_pose] = grid[b] if b == len(grid) - 1 else edge(grid[b], grid[b + 1])
         if progress is not None:
             progress(k_pose + 1, len(poses))
-    return GainMargin(poses=poses, lower=lower, upper=upper, scale_max=float(scale_max))
+    return GainMargin(poses=poses, lower=lower, upper=upper, scale_max=float(scale_max),
+                      times=None if times is None else np.asarray(times, float))

@@ -85,14 +85,16 @@ def test_synthesised_design_is_stable_and_a_kick_rings_down(design):
         closed_loop_modes(design, [0.1, 0.2, 0.3])
 
 
-def test_inner_gain_margin_brackets_the_loss_of_stability(design):
+def test_inner_gain_margin_brackets_the_loss_of_stability(design, tmp_path):
     """The affine gain scan agrees with direct linearisations of rescaled designs: just
     inside its upper limit the loop is stable, just outside it grows (measured limit
     1.26 on the rig: the 3x design of the first test lies beyond it)."""
-    gm = inner_gain_margin(design, [POSE])
+    gm = inner_gain_margin(design, [POSE], times=[0.0])
     assert gm.stable_as_designed and "stable as designed" in gm.describe()
     lo, hi = gm.interval
     assert 1.05 < hi < 3.0 and lo < 0.5
     for factor, stable in ((0.99, True), (1.01, False)):
         scaled = design.with_(inner=tuple(c.scaled(factor * hi) for c in design.inner))
         assert closed_loop_modes(scaled, POSE).stable is stable
+    gm.plot(tmp_path / "margin.png")
+    assert (tmp_path / "margin.png").stat().st_size > 0
