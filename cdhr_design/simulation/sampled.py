@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..compile_cache import compiled
 from ..models.system import System
 from .rosenbrock import rosenbrock_step
 from .simulate import SimulationError, SimulationResult, _measurement_function, make_result
@@ -60,11 +61,10 @@ def _period(system: System, controller: ca.Function, measurements: Sequence[str]
     y = meas(x, ca.SX.zeros(system.nu), *pin)
     z_next, u, log = controller(z, y, r, w)
     x_next, q = plant(x, u, *pin)
-    opts = {}
-    if compile_c:
-        opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}}
     period = ca.Function("period", [s, ca.vertcat(r, w, p)],
-                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)], opts)
+                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
+    if compile_c:
+        period = compiled(period)
     if len(_CACHE) > 64:
         _CACHE.clear()
     _CACHE[key] = (system, controller, period)
@@ -99,9 +99,10 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
         at the end of a piece and the run stopped there)
     parameters : values of the system's symbolic parameters (``meta["parameters"]``, e.g.
         :func:`~cdhr_design.models.robots.build` with ``symbolic_cable``)
-    compile_c : JIT-compile the period function through the system's C compiler (about
-        4 s once per system and controller, then ~10x faster runs: worth it when one
-        symbolic-parameter model serves many runs)
+    compile_c : compile the period function with the system's C compiler (about 4 s the
+        first time an expression is seen, then ~10x faster runs; the library is kept in
+        the user's compile cache, :mod:`cdhr_design.compile_cache`, for later runs and
+        other processes)
 
     Returns
     -------

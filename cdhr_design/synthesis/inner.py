@@ -22,6 +22,7 @@ import numpy as np
 
 from ..params import Robot, load_robot
 from .hinf import HinfResult, SynthesisError, hinf_lmi
+from .lti import ramp_response_at, step_response_samples
 from .plant import JointPlants, NominalPlants, joint_plants, nominal
 from .requirements import Requirements, Weights, paper_weights, weights
 from .uncertainty import UncertaintyWeight, fit_weight, uncertainty_weight
@@ -104,7 +105,7 @@ def step_metrics(system, t_final: float, settle: float = 0.02,
     outside the band at ``t_final`` has an infinite settling time.
     """
     t = np.linspace(0.0, t_final, points)
-    y = np.ravel(control.step_response(system, T=t).outputs)
+    y = np.ravel(step_response_samples(system, t))
     y_f = float(np.real(np.ravel(control.ss(system).dcgain())[0]))
     if not np.isfinite(y_f) or abs(y_f) < 1e-12:
         return float("inf"), float("inf"), float("inf")
@@ -146,9 +147,7 @@ def verify(controller, plant, req: Requirements, horizon: float = 30.0) -> Verif
     if not stable:
         return Verification(checks=(), stable=False)
     rise, settling, overshoot = step_metrics(t_cl, max(20 * req.settling_time_s, 10.0))
-    t = np.linspace(0, horizon, 30001)
-    e = control.forced_response(s_cl, T=t, U=req.r0_N_s * t).outputs
-    ramp_err = float(np.abs(np.ravel(e)[-1]))
+    ramp_err = float(np.abs(ramp_response_at(s_cl, horizon, req.r0_N_s)[0]))
     dp = req.dp0_N * float(np.abs(control.frequency_response(s_cl, [req.wp_rad_s])
                                   .complex).ravel()[0])
     ds = req.ds0_N * float(np.abs(control.frequency_response(t_cl, [req.ws_rad_s])
