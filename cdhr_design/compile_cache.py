@@ -99,11 +99,9 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
     Raises
     ------
     CompileError
-        If no C compiler is on PATH or the compilation fails.
+        If the library is not in the cache and no C compiler is on PATH, or the
+        compilation fails.
     """
-    if not have_compiler():
-        raise CompileError(f"no C compiler: {_compiler()[0] if _compiler() else '$CC'!r} "
-                           "is not on PATH (set CC or install gcc)")
     name = fun.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fun)
@@ -113,6 +111,9 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
     root = _ensure_dir()
     lib = root / f"{name}_{key.hexdigest()[:24]}{_SUFFIX}"
     if not lib.exists():
+        if not have_compiler():
+            raise CompileError(f"no C compiler: {' '.join(_compiler()) or '$CC'!r} is not on "
+                               "PATH (set CC or install gcc)")
         with tempfile.TemporaryDirectory(prefix=".build-", dir=root) as tmp:
             src, out = Path(tmp) / f"{name}.c", Path(tmp) / f"{name}{_SUFFIX}"
             src.write_text(source)

@@ -6,12 +6,14 @@ Everything here returns data; :mod:`cdhr_design.report.html` writes the files an
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, fields
 
 import control
 import numpy as np
 
+from ..compile_cache import have_compiler
 from ..models import robots
 from ..models.system import System
 from ..params import Robot, load_robot
@@ -86,6 +88,7 @@ class ReportData:
     inner_loops: tuple[object, ...] = ()
     validation: dict | None = None
     trajectory: dict | None = None
+    fast: bool = False
 
 
 def parameter_rows(robot: Robot) -> tuple[ParameterRow, ...]:
@@ -150,46 +153,138 @@ def rest_state(system: System, q_guess) -> np.ndarray:
     return system.equilibrium(x0, None, free=free)
 
 
+def _cores() -> int:
+    """CPU cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:                      # not on Linux
+        return os.cpu_count() or 1
+
+
+def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
+    """The sections that depend on nothing else of the report: name -> (function,
+    arguments).  Their results are plain data (picklable), so they can run in another
+    process while the control design runs in this one."""
+    return {"power_balance": (_variant_tuple, (robot, 8 if fast else 64)),
+            "identification": (identification_runs, (fast,)),
+            "pulleys": (pulley_designs, (robot, fast))}
+
+
+def _variant_tuple(robot: Robot, samples: int) -> tuple[VariantCheck, ...]:
+    return tuple(_variant_checks(robot, samples))
+
+
+def _timed(fn, args):
+    t0 = time.perf_counter()
+    out = fn(*args)
+    return out, time.perf_counter() - t0
+
+
 def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                  step_joint: int | None = None, voltage: float = 12.0,
-                 progress=None) -> ReportData:
+                 progress=None, workers: int | None = None) -> ReportData:
     """Compute the report of a robot (default the prototype of Table A.4).
+
+    The sections that depend on nothing else (power balance, identification, pulleys)
+    run in a second process when two cores or more are available, while this one
+    computes the models, the inner loops, the validation and the trajectories.
 
     Parameters
     ----------
     robot : Robot or str
     fast : bool
-        Shorter simulation and fewer power samples (tests).
+        The quick form: shorter simulations, fewer samples, smaller grids and OCPs, the
+        inner loops verified on the nominal plant only (each section says so).
     step_joint : int, optional
         Actuator receiving the voltage step (default the last one).
     voltage : float
         Step amplitude [V].
     progress : callable, optional
         ``progress(section, seconds)`` as each section is done.
+    workers : int, optional
+        Processes for the independent sections: 0 computes them in this process;
+        default one when two cores or more are available.
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
-    timings = {}
+    timings: dict[str, float] = {}
+    side = _side_sections(robot, fast)
+    results: dict[str, object] = {}
+    if workers is None:
+        workers = 1 if _cores() >= 2 else 0
+    pool = futures = None
+    if workers > 0:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
 
-    def done(name: str, since: float) -> None:
-        timings[name] = time.perf_counter() - since
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        futures = {name: pool.submit(_timed, fn, args) for name, (fn, args) in side.items()}
+
+    def done(name: str, seconds: float) -> None:
+        timings[name] = seconds
         if progress is not None:
-            progress(name, timings[name])
-    t0 = time.perf_counter()
-    full = robots.build(robot)                       # exact friction law, 2.40
-    done("build", t0)
-    t0 = time.perf_counter()
+            progress(name, seconds)
+
+    def collect(wait: bool) -> None:
+        """Take the side sections that are finished (all of them with ``wait``)."""
+        for name in list(side):
+            if futures is None:
+                if wait:
+                    out, sec = _timed(*side.pop(name))
+                    results[name] = out
+                    done(name, sec)
+                continue
+            fut = futures[name]
+            if wait or fut.done():
+                results[name], sec = fut.result()
+                side.pop(name)
+                done(name, sec)
+
+    def section(name: str, fn, *args):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        done(name, time.perf_counter() - t0)
+        collect(wait=False)
+        return out
+
+    try:
+        full = section("build", robots.build, robot)          # exact friction law, 2.40
+        x_rest, q_rest, forces, modes = section("rest_pose_and_modes", _rest_and_modes,
+                                                full, robot)
+        step = section("step_simulation", _step_run, robot, q_rest, step_joint, voltage,
+                       fast)
+        inner = section("inner_loops", inner_loop_designs, robot, fast)
+        val = section("validation", validation_runs, robot, inner,
+                      4 if fast else 200, fast) if inner else None
+        if not inner:
+            done("validation", 0.0)
+        traj = section("trajectory", trajectory_runs, robot,
+                       (val or {}).get("six_joint_design"), inner, fast) \
+            if robot.name == "planar6_ansaldo" else None
+        collect(wait=True)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
+                      rest_forces=forces, modes=modes, step=step,
+                      variants=results["power_balance"], timings=timings,
+                      identification=results["identification"], pulleys=results["pulleys"],
+                      inner_loops=inner, validation=val, trajectory=traj, fast=fast)
+
+
+def _rest_and_modes(full: System, robot: Robot):
     x_rest = rest_state(full, default_rest_guess(robot))
     n = robot.n_joints
     q_rest = x_rest[full.component_states["chain"]][:n]
     forces = {k: full.output(f"cables.{k}", x_rest) for k in ("dF", "F1", "F2")}
-    modes = modal_analysis(full, x_rest)
-    done("rest_pose_and_modes", t0)
-    # open-loop voltage step (Karnopp stick-slip for the screw-nut: the exact sign law
-    # chatters at rest and the stiff integrator gives up)
-    t0 = time.perf_counter()
+    return x_rest, q_rest, forces, modal_analysis(full, x_rest)
+
+
+def _step_run(robot: Robot, q_rest, step_joint, voltage: float, fast: bool) -> StepRun:
+    """The open-loop voltage step (Karnopp stick-slip for the screw-nut: the exact sign
+    law chatters at rest and the stiff integrator gives up)."""
     law = "karnopp" if robot.actuator_friction == "screw_nut" else "exact"
     sim_sys = robots.build(robot, friction_law=law)
-    j = n - 1 if step_joint is None else int(step_joint)
+    j = robot.n_joints - 1 if step_joint is None else int(step_joint)
     t_on, t_off, t_end = (0.1, 0.6, 1.0) if fast else (0.1, 1.5, 3.0)
 
     def inputs(t):
@@ -202,36 +297,11 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     res = simulate(sim_sys, t_end, x0=xs0, inputs=inputs, rate=1000.0, rtol=1e-8,
                    atol=1e-12, outputs=["chain.q", "cables.dF", "actuator.current",
                                         "actuator.speed", "actuator.voltage", "chain.ee"])
-    audit = energy_audit(res)
-    step = StepRun(joint=j, voltage=voltage, t_on=t_on, t_off=t_off, result=res,
-                   audit=audit, friction_law=law)
-    done("step_simulation", t0)
-    t0 = time.perf_counter()
-    variants = tuple(_variant_checks(robot, samples=8 if fast else 64))
-    done("power_balance", t0)
-    t0 = time.perf_counter()
-    ident = identification_runs(fast=fast)
-    done("identification", t0)
-    t0 = time.perf_counter()
-    pulleys = pulley_designs(robot)
-    done("pulleys", t0)
-    t0 = time.perf_counter()
-    inner = inner_loop_designs(robot)
-    done("inner_loops", t0)
-    t0 = time.perf_counter()
-    val = validation_runs(robot, inner, samples=24 if fast else 200) if inner else None
-    done("validation", t0)
-    t0 = time.perf_counter()
-    traj = trajectory_runs(robot, design=(val or {}).get("six_joint_design"), inner=inner) \
-        if robot.name == "planar6_ansaldo" else None
-    done("trajectory", t0)
-    return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
-                      rest_forces=forces, modes=modes, step=step, variants=variants,
-                      timings=timings, identification=ident, pulleys=pulleys,
-                      inner_loops=inner, validation=val, trajectory=traj)
+    return StepRun(joint=j, voltage=voltage, t_on=t_on, t_off=t_off, result=res,
+                   audit=energy_audit(res), friction_law=law)
 
 
-def trajectory_runs(robot: Robot, design=None, inner=()) -> dict:
+def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> dict:
     """The built-in inspection scenario (section 1.2.2): the kinematic plan and the
     Fig. 1.3 comparison of a rigid-model plan and the elastic-aware optimal one, both run
     open loop on the elastic robot (N = 40 intervals to stay within the report's time),
@@ -239,18 +309,19 @@ def trajectory_runs(robot: Robot, design=None, inner=()) -> dict:
     closed loop (compiled when gcc is there), with the closed loop linearised along the
     path; if that finds the design unstable there, the replay again with the inner gains
     scaled into the range stable along the path (0.8 x its upper end), and Table 3.1
-    checked for the scaled loops of the joints designed in ``inner`` (InnerLoopDesigns)."""
-    import shutil
+    checked for the scaled loops of the joints designed in ``inner`` (InnerLoopDesigns).
+    ``fast``: N = 10 intervals and no closed-loop replay (the six-joint replay is the
+    report's longest computation)."""
 
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
     from ..trajectory.closed_loop import closed_loop_replay
 
     sc = load_scenario("manhole_inspection")
     plan = plan_kinematic(sc, robot, dt=0.02)
-    comparison = elasticity_comparison(sc, plan=plan, intervals=40)
+    comparison = elasticity_comparison(sc, plan=plan, intervals=10 if fast else 40)
     closed = scaled = None
-    if design is not None:
-        cc = shutil.which("gcc") is not None
+    if design is not None and not fast:
+        cc = have_compiler()
         closed = closed_loop_replay(comparison.ocp, design, compile_c=cc)
         margin = closed.gain_margin
         lo, hi = margin.interval if margin is not None else (np.nan, np.nan)
@@ -272,14 +343,18 @@ def trajectory_runs(robot: Robot, design=None, inner=()) -> dict:
             "closed_loop_scaled": scaled}
 
 
-def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
+def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False) -> dict:
     """The default design on the two-link rig (joints 5 and 6 of the prototype): the
     Table 3.2 move on the nonlinear model, the same with a gravity-compensating pulley
     pair on J5, and the closed-loop validation of the Table 3.2 move on ``samples`` plants
     of the Table A.2 box (local process pool; the runs JIT-compiled once per worker when
     gcc is there).  The inner loops alone over the box are verified in section 7
-    (``verify_robust``: the 17 vertex and centre plants)."""
-    import shutil
+    (``verify_robust``: the 17 vertex and centre plants).  ``fast``: a 0.05 rad move
+    instead of Table 3.2's, the sweep in this process and not compiled.
+
+    The nominal run is compiled too (when the sweep is): its model is the sweep's, with
+    the cable material symbolic, so the pool's workers load the library it leaves in the
+    compile cache instead of each compiling it."""
     from functools import partial
 
     from ..pulley import design_for_robot
@@ -292,45 +367,62 @@ def validation_runs(robot: Robot, inner, samples: int = 200) -> dict:
     done = {d.joint: d for d in inner}
     design = synthesised_design(rig, designs=done)
     traj = JointTrajectory.table_3_2()
-    nominal = validate(design, traj)
+    if fast:
+        traj = JointTrajectory(np.zeros(2), np.full(2, 0.05), 0.02, 0.01, hold=0.5, rest=1.5,
+                               settle_window=0.5)
+    cc = have_compiler() and not fast
+    nominal = validate(design, traj, compile_c=cc)
     pair = design_for_robot(rig, 1, [0.0, 0.0], theta_range=(-0.2, 0.8))
     ver = pair["refined"].verification
     with_pulley = validate(design.with_(pulleys={5: (ver.theta, ver.net)}), traj)
     closed = robustness(rig, partial(validation_sample, design=design, trajectory=traj,
-                                     compile_c=shutil.which("gcc") is not None),
-                        samples, seed=0, executor="local")
+                                     compile_c=cc),
+                        samples, seed=0, executor="serial" if fast else "local")
     six = design6 = None
     if robot.n_joints == 6:
         design6 = synthesised_design(robot, designs=done)
         q0 = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
-        six = validate(design6, JointTrajectory(q0, q0 + 0.1, 0.01, 0.005, hold=0.5,
-                                                rest=4.0, settle_window=1.0))
+        move = JointTrajectory(q0, q0 + 0.1, 0.01, 0.005, hold=0.5, rest=4.0,
+                               settle_window=1.0)
+        if fast:
+            move = JointTrajectory(q0, q0 + 0.02, 0.01, 0.005, hold=0.5, rest=1.0,
+                                   settle_window=0.5)
+        six = validate(design6, move)
     return {"design": design, "nominal": nominal, "with_pulley": with_pulley,
             "pulley_error_Nm": pair["refined"].max_abs_error,
             "closed_loop_robustness": closed, "six_joint_design": design6,
             "six_joint": six}
 
 
-def inner_loop_designs(robot: Robot) -> tuple[object, ...]:
+def inner_loop_designs(robot: Robot, fast: bool = False) -> tuple[object, ...]:
     """Inner force-loop designs (derived weights) for joints 5 and 6 when the robot has
-    them and the screw-nut actuators of chapter 3 (the default prototype)."""
+    them and the screw-nut actuators of chapter 3 (the default prototype); ``fast``:
+    verified on the nominal plant only (not over the Table A.2 box)."""
     if robot.n_joints < 6 or robot.actuator_friction != "screw_nut":
         return ()
     from ..synthesis.inner import design_inner_loop
 
-    return tuple(design_inner_loop(robot, j) for j in (5, 6))
+    return tuple(design_inner_loop(robot, j, robust=not fast) for j in (5, 6))
 
 
-def pulley_designs(robot: Robot) -> tuple[tuple[str, object], ...]:
+def pulley_designs(robot: Robot, fast: bool = False) -> tuple[tuple[str, object], ...]:
     """The two examples of section 4.4 and a gravity-compensating pair for joint 2 of the
-    robot (other joints at the rest guess), when the robot has two joints or more."""
+    robot (other joints at the rest guess), when the robot has two joints or more;
+    ``fast``: 101 grid angles instead of 251 and 501 profile points instead of 2001."""
+    from dataclasses import replace
+
     from ..pulley import design_for_robot, design_pulleys, load_spec
 
-    out = [("inverted pendulum (4.4.1)", design_pulleys(load_spec("pendulum"))),
-           ("generic torque (4.4.2)", design_pulleys(load_spec("generic")))]
+    def spec(name):
+        s = load_spec(name)
+        return replace(s, n_grid=101, n_profile=501) if fast else s
+
+    out = [("inverted pendulum (4.4.1)", design_pulleys(spec("pendulum"))),
+           ("generic torque (4.4.2)", design_pulleys(spec("generic")))]
     if robot.n_joints >= 2 and abs(abs(robot.kinematics.alpha[0]) - np.pi / 2) < 1e-9:
         pose = default_rest_guess(robot)
-        out.append((f"{robot.name} joint 2, gravity torque", design_for_robot(robot, 2, pose)))
+        out.append((f"{robot.name} joint 2, gravity torque",
+                    design_for_robot(robot, 2, pose, n_grid=101 if fast else 251)))
     return tuple(out)
 
 

@@ -169,6 +169,7 @@ th{{background:#eee;}} img{{max-width:100%;}} code{{background:#f4f4f4;}}</style
 <body>
 <h1>cdhr_design report: {esc(r.name)}</h1>
 <p>{esc(r.description)}. Source: {esc(r.source)}.</p>
+{_fast_note(data)}
 <h2>1. Parameters</h2>
 <p>Values in SI as loaded from the parameter set (key suffixes in the TOML give the
 table units). Notes of the set:</p><pre>{esc(r.notes.strip())}</pre>
@@ -333,6 +334,16 @@ def _validation_html(data: ReportData) -> str:
     return "\n".join(parts)
 
 
+def _fast_note(data: ReportData) -> str:
+    if not getattr(data, "fast", False):
+        return ""
+    return ("<p><b>Quick form</b> (<code>cdhr report --fast</code>): shorter simulations, "
+            "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
+            "verified on the nominal plant only, 0.05 rad validation moves, N = 10 for the "
+            "optimal plan and no closed-loop replay of it. Run <code>cdhr report</code> for "
+            "the full report.</p>")
+
+
 def _trajectory_html(data: ReportData) -> str:
     t = data.trajectory
     if not t:
@@ -387,7 +398,8 @@ def _trajectory_html(data: ReportData) -> str:
         '<img src="plan_strip.png" alt="frame strip">',
         "<h3>Rigid-model plan against the elastic-aware plan (Fig. 1.3)</h3>",
         "<p>Both executed open loop on the full elastic model; the elastic-aware plan is the "
-        "optimal control on the elastic model warm-started from the IK (N = 40 here; "
+        "optimal control on the elastic model warm-started from the IK (N = "
+        f"{10 if data.fast else 40} here; "
         "<code>cdhr plan --optimise</code>).</p>",
         f"<pre>{esc(t['comparison'].table())}</pre>",
         '<img src="elasticity.png" alt="elasticity comparison">', *closed_html])
