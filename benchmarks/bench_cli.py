@@ -1,9 +1,9 @@
 """Start-up time of the ``cdhr`` command (issue 13: the command line answers at once).
 
 Each command runs in a fresh subprocess (the ``cdhr`` console script next to this
-interpreter, or ``python -m cdhr_design.cli`` if there is none), ``--repeats`` times; the median wall time is printed
-beside the interpreter's own start (``python -c pass``, measured in the same run) as a
-ratio, and against the 0.5 s target. Run on demand::
+interpreter, or ``python -m cdhr_design.cli`` if there is none), ``--repeats`` times; the
+median wall time is printed beside the interpreter's own start (``python -c pass``,
+measured in the same run) as a ratio, and against the 0.5 s target. Run on demand::
 
     python benchmarks/bench_cli.py [--repeats 7]
 

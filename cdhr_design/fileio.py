@@ -1,23 +1,156 @@
-"""Atomic file writes: a failed write never leaves a half-written file behind."""
+"""Atomic file writes: a failed write never leaves a half-written file behind.
+
+Every output file of the package goes through :func:`atomic_write` (or its one-file
+forms :func:`atomic_write_text`, :func:`atomic_write_bytes`): the content is written to a
+temporary sibling of the target, then renamed into place. A new file gets the
+permissions a user expects, ``0o666 & ~umask`` (0644 under the usual umask 022), because
+the temporary file is created with mode 0o666 and the kernel applies the umask (and any
+default ACL of the folder); a file that already exists keeps its permission bits.
+"""
 
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
+import stat
+from collections.abc import Mapping
 from pathlib import Path
 
+__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_text", "new_directory"]
 
-def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder, renamed
-    into place only when complete. Returns the path."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+
+def atomic_write(files: Mapping[str | Path, str | bytes], *, encoding: str = "utf-8"
+                 ) -> tuple[Path, ...]:
+    """Write several files all-or-nothing.
+
+    Every file is first written completely to a temporary sibling; only when all are
+    written are they renamed into place, in the given order. If any write fails, the
+    temporary files are removed and no target is touched.
+
+    Parameters
+    ----------
+    files : mapping of str or Path to str or bytes
+        Target path -> content; ``str`` content is encoded with ``encoding``. Missing
+        parent folders are created.
+    encoding : str
+        Text encoding of ``str`` contents.
+
+    Returns
+    -------
+    tuple of Path
+        The targets, in the given order.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> [p.name for p in atomic_write({d / "a.txt": "one", d / "b.bin": b"two"})]
+    ['a.txt', 'b.bin']
+    """
+    targets = [(Path(p), data.encode(encoding) if isinstance(data, str) else bytes(data))
+               for p, data in files.items()]
+    temps: list[tuple[Path, Path]] = []
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        for path, data in targets:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = _write_temp(path, data)
+            temps.append((tmp, path))
+        for tmp, path in temps:
+            os.replace(tmp, path)
+        temps = []
+    finally:
+        for tmp, _ in temps:
+            tmp.unlink(missing_ok=True)
+    return tuple(p for p, _ in targets)
+
+
+def atomic_write_text(path: str | Path, text: str, *, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_write`).
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file.
+    text : str
+        Content.
+    encoding : str
+        Text encoding.
+
+    Returns
+    -------
+    Path
+        The target.
+    """
+    return atomic_write({path: text}, encoding=encoding)[0]
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_write`).
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file.
+    data : bytes
+        Content.
+
+    Returns
+    -------
+    Path
+        The target.
+    """
+    return atomic_write({path: data})[0]
+
+
+def new_directory(parent: str | Path, prefix: str) -> Path:
+    """Create a fresh, uniquely named directory in ``parent`` with the permissions of a
+    new directory, ``0o777 & ~umask`` (unlike :func:`tempfile.mkdtemp`, which makes it
+    0700): a directory built there and renamed into place looks like one made by hand.
+
+    Parameters
+    ----------
+    parent : str or Path
+        Existing folder.
+    prefix : str
+        Start of the directory's name.
+
+    Returns
+    -------
+    Path
+        The new, empty directory.
+    """
+    for _ in range(100):
+        path = Path(parent) / f"{prefix}{secrets.token_hex(4)}"
+        try:
+            path.mkdir(mode=0o777)
+        except FileExistsError:
+            continue
+        return path
+    raise FileExistsError(f"{parent}: no free name for a directory {prefix}*")
+
+
+def _write_temp(path: Path, data: bytes) -> Path:
+    """Write ``data`` to a new temporary sibling of ``path``; return its path."""
+    try:
+        keep = stat.S_IMODE(path.stat().st_mode)
+    except FileNotFoundError:
+        keep = None
+    for _ in range(100):
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            # mode 0o666: the kernel applies the umask, as for any new file
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        break
+    else:
+        raise FileExistsError(f"{path}: no free name for a temporary file")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            if keep is not None:
+                os.fchmod(fh.fileno(), keep)
+            fh.write(data)
     except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+        tmp.unlink(missing_ok=True)
         raise
-    return path
+    return tmp

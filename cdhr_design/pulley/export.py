@@ -10,18 +10,17 @@ that does not fit, raises :class:`PulleyExportError` and writes nothing.
 from __future__ import annotations
 
 import io
-import os
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..fileio import atomic_write
 from .design import MethodResult, PulleyResult
 
-__all__ = ["ExportInfo", "PulleyExportError", "export_dxf", "export_pulleys", "export_stl",
-           "pulley_solid"]
+__all__ = ["ExportInfo", "PulleyExportError", "export_dxf", "export_files", "export_pulleys",
+           "export_stl", "pulley_solid"]
 
 _MM = 1e3
 
@@ -134,14 +133,20 @@ def export_stl(result: MethodResult, pulley: int, path: str | Path, *,
     PulleyExportError
         Infeasible design or bore that does not fit (nothing is written).
     """
+    data, info = _stl(result, pulley, Path(path), thickness, bore_radius, bore_segments)
+    atomic_write({info.path: data})
+    return info
+
+
+def _stl(result: MethodResult, pulley: int, path: Path, thickness: float, bore_radius: float,
+         bore_segments: int) -> tuple[bytes, ExportInfo]:
+    """Binary STL content of one pulley and what it holds (nothing written)."""
     mesh = pulley_solid(result, pulley, thickness=thickness, bore_radius=bore_radius,
                         bore_segments=bore_segments)
     data = mesh.export(file_type="stl")
-    path = Path(path)
-    _atomic_write({path: lambda fh: fh.write(data)})
     pr = result.pulleys[pulley - 1]
-    return ExportInfo(path, "stl", result.method, pulley, pr.geometry.area * _MM**2,
-                      float(mesh.volume), bool(mesh.is_watertight), pr.outline.shape[0])
+    return data, ExportInfo(path, "stl", result.method, pulley, pr.geometry.area * _MM**2,
+                            float(mesh.volume), bool(mesh.is_watertight), pr.outline.shape[0])
 
 
 def export_dxf(result: MethodResult, pulley: int, path: str | Path, *,
@@ -171,6 +176,14 @@ def export_dxf(result: MethodResult, pulley: int, path: str | Path, *,
     PulleyExportError
         Infeasible design or bore that does not fit (nothing is written).
     """
+    data, info = _dxf(result, pulley, Path(path), bore_radius)
+    atomic_write({info.path: data})
+    return info
+
+
+def _dxf(result: MethodResult, pulley: int, path: Path, bore_radius: float
+         ) -> tuple[bytes, ExportInfo]:
+    """DXF content of one pulley outline and what it holds (nothing written)."""
     import ezdxf
     from ezdxf import units
 
@@ -189,10 +202,53 @@ def export_dxf(result: MethodResult, pulley: int, path: str | Path, *,
     text = io.StringIO()
     doc.write(text)
     data = text.getvalue().encode(doc.output_encoding)
-    path = Path(path)
-    _atomic_write({path: lambda fh: fh.write(data)})
-    return ExportInfo(path, "dxf", result.method, pulley, pr.geometry.area * _MM**2, None,
-                      None, pts.shape[0])
+    return data, ExportInfo(path, "dxf", result.method, pulley, pr.geometry.area * _MM**2,
+                            None, None, pts.shape[0])
+
+
+def export_files(result: MethodResult, files: Mapping[str | Path, tuple[str, int]], *,
+                 thickness: float = 0.01, bore_radius: float = 0.004,
+                 bore_segments: int = 96) -> tuple[ExportInfo, ...]:
+    """Write the given pulleys in the given formats: all files or none.
+
+    Every file's content is built first; only then are they written together with
+    :func:`cdhr_design.fileio.atomic_write`, so a pulley that cannot be exported (the
+    bore does not fit it) leaves no file of the set behind.
+
+    Parameters
+    ----------
+    result : MethodResult
+        A feasible design.
+    files : mapping of str or Path to (str, int)
+        Target path -> (format ``"stl"`` or ``"dxf"``, pulley number, 1-based).
+    thickness : float
+        STL extrusion thickness, m.
+    bore_radius : float
+        Shaft bore radius, m.
+    bore_segments : int
+        Segments of the STL bore polygon.
+
+    Returns
+    -------
+    tuple of ExportInfo
+        One per file, in the given order.
+
+    Raises
+    ------
+    PulleyExportError
+        Unknown format, infeasible design or bore that does not fit (nothing is written).
+    """
+    built = []
+    for target, (fmt, pulley) in files.items():
+        path = Path(target)
+        if fmt == "stl":
+            built.append(_stl(result, pulley, path, thickness, bore_radius, bore_segments))
+        elif fmt == "dxf":
+            built.append(_dxf(result, pulley, path, bore_radius))
+        else:
+            raise PulleyExportError(f"unknown export format {fmt!r} (expected stl, dxf)")
+    atomic_write({info.path: data for data, info in built})
+    return tuple(info for _, info in built)
 
 
 def export_pulleys(result: MethodResult, out_dir: str | Path, *,
@@ -227,22 +283,9 @@ def export_pulleys(result: MethodResult, out_dir: str | Path, *,
         _checked(result, pr.index, bore_radius)
     out = Path(out_dir)
     stem = stem or f"{result.spec.name}_{result.method}".replace(" ", "_")
-    with tempfile.TemporaryDirectory() as tmp:
-        infos = []
-        for pr in result.pulleys:
-            for fmt in formats:
-                target = Path(tmp) / f"{stem}_p{pr.index}.{fmt}"
-                if fmt == "stl":
-                    info = export_stl(result, pr.index, target, thickness=thickness,
-                                      bore_radius=bore_radius)
-                else:
-                    info = export_dxf(result, pr.index, target, bore_radius=bore_radius)
-                infos.append(info)
-        out.mkdir(parents=True, exist_ok=True)
-        data = {out / i.path.name: i.path.read_bytes() for i in infos}
-        _atomic_write({p: (lambda fh, b=b: fh.write(b)) for p, b in data.items()})
-    return tuple(ExportInfo(out / i.path.name, i.format, i.method, i.pulley, i.area_mm2,
-                            i.volume_mm3, i.watertight, i.n_points) for i in infos)
+    return export_files(result, {out / f"{stem}_p{pr.index}.{fmt}": (fmt, pr.index)
+                                 for pr in result.pulleys for fmt in formats},
+                        thickness=thickness, bore_radius=bore_radius)
 
 
 def _checked(result: MethodResult, pulley: int, bore_radius: float) -> PulleyResult:
@@ -278,23 +321,3 @@ def _ccw(p: np.ndarray) -> np.ndarray:
     q = np.roll(p, -1, axis=0)
     area = 0.5 * np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1])
     return p if area > 0 else p[::-1].copy()
-
-
-def _atomic_write(writers: dict[Path, Callable]) -> None:
-    """Write each file to a temporary sibling, then rename all; on error remove them."""
-    temps: list[tuple[str, Path]] = []
-    try:
-        for path, write in writers.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
-                                       dir=path.parent)
-            temps.append((tmp, path))
-            with os.fdopen(fd, "wb") as fh:
-                write(fh)
-        for tmp, path in temps:
-            os.replace(tmp, path)
-        temps = []
-    finally:
-        for tmp, _ in temps:
-            if os.path.exists(tmp):
-                os.remove(tmp)
