@@ -305,7 +305,7 @@ def _cmd_pulley(args) -> int:
         plot_torque(report, args.plot)
         print(f"wrote {args.plot}")
     if args.json:
-        atomic_write_text(args.json, report.to_json())
+        report.to_json(args.json)
         print(f"wrote {args.json}")
     return 0
 
@@ -623,7 +623,8 @@ def build_parser() -> argparse.ArgumentParser:
     pp2.add_argument("--stl", help="STL file (mm); _1, _2 appended for a pair")
     pp2.add_argument("--dxf", help="DXF file; _1, _2 appended for a pair")
     pp2.add_argument("--plot", help="torque figure (PNG)")
-    pp2.add_argument("--json", help="all designs as JSON")
+    pp2.add_argument("--json", help="all designs as JSON (summary, verification, profiles "
+                     "at 101 points)")
     pp2.set_defaults(func=_cmd_pulley)
     pv = sub.add_parser("validate", help="closed-loop validation of a cascade design on the "
                         "nonlinear model (exit 0 only if every requirement passes)")

@@ -11,6 +11,7 @@ be manufactured, and verifies the torque from the outline points alone
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..fileio import atomic_write_text
 from .antagonistic import SubProfile, TorqueSplit, split_torque
 from .convex import (
     PulleyInfeasibleError,
@@ -55,6 +57,10 @@ __all__ = [
 #: the design methods, in the order of the report
 METHODS: tuple[str, ...] = ("analytic", "convex", "refined")
 _N_VERIFY = 721
+#: profile points kept per pulley in the JSON document (see ``to_json``)
+JSON_PROFILE_SAMPLES = 101
+#: the JSON document's profile coordinates are rounded to this, m (0.1 um)
+JSON_ROUNDING_M = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,6 +136,48 @@ class PulleyResult:
     def direction(self) -> int:
         """Sign of this pulley's torque on the joint."""
         return self.sub.direction
+
+    def profile_samples(self, samples: int = JSON_PROFILE_SAMPLES) -> dict[str, Any]:
+        """The designed profile at a modest, stated resolution (for the JSON document).
+
+        Keeps ``samples`` of the dense profile points (exact points, not interpolated),
+        the ones nearest to even steps of the length along the profile, with both ends;
+        the coordinates are rounded to :data:`JSON_ROUNDING_M`. (Even steps in angle
+        would leave a few millimetres between points where the analytic profile turns
+        fast.) A radius read from the kept points is within ``spacing_m**2 / (8 r)`` of
+        the dense profile's (the sag of a chord of length ``spacing_m`` on a circle of
+        radius ``r`` about the axis), plus the rounding.
+
+        Parameters
+        ----------
+        samples : int
+            Points to keep (>= 2; all points if the profile has fewer).
+
+        Returns
+        -------
+        dict
+            ``samples``, ``of_points``, ``length_m`` (along the profile), ``spacing_m``
+            (largest gap between kept points), ``rounded_to_m``, ``design_angle_rad``,
+            ``x_m``, ``y_m`` (joint frame; None where the profile is not finite), and the
+            dense profile's ``min_radius_m``, ``max_radius_m``.
+        """
+        if samples < 2:
+            raise ValueError(f"samples must be >= 2, got {samples}")
+        ok = np.all(np.isfinite(self.arc), axis=1)
+        arc, theta = self.arc[ok], self.arc_theta[ok]
+        step = np.hypot(*np.diff(arc, axis=0).T)
+        s = np.concatenate([[0.0], np.cumsum(step)])
+        idx = np.unique(np.searchsorted(s, np.linspace(0.0, s[-1], samples)).clip(0,
+                                                                                 len(s) - 1))
+        digits = round(-math.log10(JSON_ROUNDING_M))
+        pts = np.round(arc[idx], digits)
+        radius = np.hypot(arc[:, 0], arc[:, 1])
+        return {"samples": len(idx), "of_points": self.arc.shape[0], "length_m": float(s[-1]),
+                "spacing_m": float(np.max(np.diff(s[idx]))) if len(idx) > 1 else 0.0,
+                "rounded_to_m": JSON_ROUNDING_M,
+                "design_angle_rad": [round(float(t), 6) for t in theta[idx]],
+                "x_m": [_finite(x) for x in pts[:, 0]], "y_m": [_finite(y) for y in pts[:, 1]],
+                "min_radius_m": float(radius.min()), "max_radius_m": float(radius.max())}
 
     def to_dict(self, points: bool = True) -> dict[str, Any]:
         """JSON-ready mapping (``points=False`` leaves the point lists out)."""
@@ -260,6 +308,25 @@ class RobotContext:
     theta_range: tuple[float, float]
     note: str = ""
 
+    def describe(self) -> str:
+        """One line for a reader, angles in degrees with one decimal.
+
+        Examples
+        --------
+        >>> import math
+        >>> RobotContext("planar6_ansaldo", 2, (-math.pi / 2, 0.0, 0.0),
+        ...              (-math.pi / 3, math.pi / 3)).describe()
+        'planar6_ansaldo, joint 2 over [-60.0, 60.0] deg, pose (-90.0, 0.0, 0.0) deg'
+        """
+        lo, hi = (math.degrees(a) for a in self.theta_range)
+        pose = ", ".join(f"{math.degrees(a):.1f}" for a in self.pose)
+        text = (f"{self.robot}, joint {self.joint} over [{lo:.1f}, {hi:.1f}] deg, "
+                f"pose ({pose}) deg")
+        return f"{text}; {self.note}" if self.note else text
+
+    def __str__(self) -> str:
+        return self.describe()
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
         return {"robot": self.robot, "joint": self.joint, "pose_rad": list(self.pose),
@@ -335,9 +402,40 @@ class PulleyDesignReport:
             "designs": {r.method: r.to_dict(points) for r in self.results},
         }
 
-    def to_json(self, indent: int | None = 1, points: bool = True) -> str:
-        """The report as JSON text (see :meth:`to_dict`)."""
-        return json.dumps(self.to_dict(points), indent=indent, allow_nan=False)
+    def to_json(self, path: str | Path | None = None, *,
+                profile_samples: int = JSON_PROFILE_SAMPLES) -> dict[str, Any]:
+        """The document a reader needs: summary, verification and each profile at a
+        modest, stated resolution; written atomically to ``path`` if given.
+
+        It is :meth:`to_dict` without the dense point lists (2001 profile and ~3000
+        outline points per pulley, 2.2 MB for the pendulum example), each pulley with a
+        ``profile`` from :meth:`PulleyResult.profile_samples` instead. Nothing dense is
+        lost that a reader needs: the moment arm's Chebyshev coefficients give r(theta)
+        exactly, and the manufactured outline is what ``cdhr pulley design --stl/--dxf``
+        (:mod:`cdhr_design.pulley.export`) writes; :meth:`to_dict` keeps every point.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            JSON file to write (indent 1).
+        profile_samples : int
+            Most profile points kept per pulley.
+
+        Returns
+        -------
+        dict
+            JSON-ready mapping.
+        """
+        doc = self.to_dict(points=False)
+        for r in self.results:
+            for pulley, entry in zip(r.pulleys, doc["designs"][r.method]["pulleys"],
+                                     strict=True):
+                entry["profile"] = pulley.profile_samples(profile_samples)
+        doc["dense_points"] = ("left out: r(theta) follows from moment_arm's Chebyshev "
+                               "coefficients; the outline is written by the STL/DXF export")
+        if path is not None:
+            atomic_write_text(path, json.dumps(doc, indent=1, allow_nan=False))
+        return doc
 
     def plot(self, kind: str = "profiles", path: str | Path | None = None) -> Any:
         """Figure of the report (forwards to :mod:`cdhr_design.plotting.pulley`).
@@ -551,4 +649,8 @@ def _closure(th, r, dr, ddr, psi, L, n_profile) -> np.ndarray | None:
 
 
 def _points(a: np.ndarray) -> list[list[float | None]]:
-    return [[None if not np.isfinite(x) else float(x) for x in row] for row in a]
+    return [[_finite(x) for x in row] for row in a]
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None

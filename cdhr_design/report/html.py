@@ -253,7 +253,7 @@ def _pulley_html(data: ReportData) -> str:
             rows.append((m, "yes" if r.feasible else "no", err, fails))
         extra = ""
         if getattr(rep, "robot", None) is not None:
-            extra = f"<p>{html.escape(str(rep.robot))}</p>"
+            extra = f"<p>{html.escape(rep.robot.describe())}</p>"
         parts += [f"<h3>{html.escape(title)}</h3>", extra,
                   _table(["method", "feasible", "max |error| [N m]", "failures"], rows),
                   f'<img src="pulley_{k}_profiles.png" alt="profiles">',

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 
 import pytest
 import trimesh
@@ -18,6 +20,11 @@ def test_pendulum_example_exports_a_watertight_pair(tmp_path, capsys):
         mesh = trimesh.load(tmp_path / f"p_{k}.stl")
         assert mesh.is_watertight and mesh.volume > 0
     doc = json.loads(js.read_text())
+    assert js.stat().st_size < 100_000                  # was 2.2 MB of point lists
+    mask = os.umask(0)
+    os.umask(mask)
+    for path in (js, tmp_path / "p_1.stl", tmp_path / "p_2.stl"):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask     # not 0600
     assert doc["designs"]["analytic"]["feasible"] is True
     assert doc["designs"]["analytic"]["max_abs_error_Nm"] < 1e-3      # round-off (4.4.1)
     assert doc["designs"]["refined"]["max_abs_error_Nm"] < 2.2         # published convex max

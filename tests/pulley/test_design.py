@@ -196,8 +196,8 @@ def test_infeasible_program_names_the_family():
     assert set(err.value.families) == {"non_regular", "torque_tolerance"}
 
 
-def test_report_json_layout(reports):
-    doc = json.loads(reports["generic"].to_json())
+def test_report_dict_layout(reports):
+    doc = json.loads(json.dumps(reports["generic"].to_dict(), allow_nan=False))
     assert set(doc["designs"]) == set(METHODS)
     an = doc["designs"]["analytic"]
     assert an["feasible"] is False and an["max_abs_error_Nm"] is None
@@ -218,3 +218,33 @@ def test_report_json_layout(reports):
 def test_unknown_method():
     with pytest.raises(ValueError, match="unknown method"):
         design_pulleys(load_spec("pendulum"), methods=("magic",))
+
+
+def test_json_document_is_small_and_keeps_the_profile(reports, tmp_path):
+    """The JSON a reader gets: below 100 kB for the pendulum pair (the dense dict is
+    2.2 MB), each profile at 101 of its 2001 points, about 1 mm apart along it; its radii
+    match the dense profile's within the chord sag spacing^2 / (8 r) (3.4 um at most
+    here, against a machining tolerance of 10 um) plus the 0.1 um rounding."""
+    rep = reports["pendulum"]
+    path = tmp_path / "pendulum.json"
+    doc = rep.to_json(path)
+    assert json.loads(path.read_text()) == doc
+    assert path.stat().st_size < 100_000
+    assert "profile_m" not in json.dumps(doc) and "outline_m" not in json.dumps(doc)
+    for m in METHODS:
+        d = doc["designs"][m]
+        assert d["max_abs_error_Nm"] == rep[m].max_abs_error
+        assert d["error_at_Nm"] == {f"{a:.6f}": e for a, e in rep[m].error_at().items()}
+        for pulley, entry in zip(rep[m].pulleys, d["pulleys"], strict=True):
+            prof = entry["profile"]
+            assert (prof["samples"], prof["of_points"]) == (101, 2001)
+            assert prof["spacing_m"] < 1.5 * prof["length_m"] / 100        # ~even steps
+            kept = np.hypot(np.array(prof["x_m"], float), np.array(prof["y_m"], float))
+            full = np.hypot(pulley.arc[:, 0], pulley.arc[:, 1])
+            assert (prof["min_radius_m"], prof["max_radius_m"]) == (full.min(), full.max())
+            tol = prof["spacing_m"] ** 2 / (8 * full.min()) + prof["rounded_to_m"]
+            assert tol < 5e-6
+            assert abs(kept.max() - full.max()) <= tol
+            assert abs(kept.min() - full.min()) <= tol
+            assert np.allclose([prof["x_m"][0], prof["y_m"][0]], pulley.arc[0], atol=1e-7)
+            assert np.allclose([prof["x_m"][-1], prof["y_m"][-1]], pulley.arc[-1], atol=1e-7)
