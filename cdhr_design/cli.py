@@ -1,29 +1,47 @@
-"""The ``cdhr`` command: thin argument parsing over the library."""
+"""The ``cdhr`` command: thin argument parsing over the library.
+
+Each command imports the library modules it needs when it runs, so that ``cdhr --help``,
+``cdhr params ...`` and every ``cdhr COMMAND --help`` answer without loading CasADi,
+cvxpy, scipy or matplotlib (``tests/cli/test_cli_imports.py`` checks it).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import fields
 
-import numpy as np
+#: exit code of each error family, the first matching entry wins (as ``except`` clauses
+#: in this order would): (code, "module:Class", ...). The classes are looked up only in
+#: modules already imported, since an exception of a class never imported cannot have
+#: been raised; anything else is a bug and keeps its traceback.
+_EXIT_CODES: tuple[tuple[int, tuple[str, ...]], ...] = (
+    (2, ("cdhr_design.params.io:ParameterError",)),
+    (1, ("cdhr_design.pulley.convex:PulleyInfeasibleError",
+         "cdhr_design.pulley.export:PulleyExportError",
+         "cdhr_design.simulation.simulate:SimulationError",
+         "cdhr_design.models.system:EquilibriumError",
+         "cdhr_design.identification.fit:IdentificationError",
+         "cdhr_design.identification.logs:LogError",
+         "cdhr_design.synthesis.hinf:SynthesisError",
+         "cdhr_design.synthesis.outer:GainError")),
+)
 
-from . import params
-from .fileio import atomic_write_text
-from .identification.fit import IdentificationError
-from .identification.logs import LogError
-from .models.system import EquilibriumError
-from .params import ParameterError
-from .pulley.convex import PulleyInfeasibleError
-from .pulley.export import PulleyExportError
-from .simulation import SimulationError
-from .synthesis.hinf import SynthesisError
-from .synthesis.outer import GainError
 
-PulleyError = (PulleyInfeasibleError, PulleyExportError)
+def _exit_code(exc: BaseException) -> int | None:
+    """Exit code of an error of the family (see ``_EXIT_CODES``), None for anything else."""
+    for code, names in _EXIT_CODES:
+        for name in names:
+            module, _, cls = name.partition(":")
+            found = getattr(sys.modules.get(module), cls, None)
+            if isinstance(found, type) and isinstance(exc, found):
+                return code
+    return None
 
 
 def _cmd_params(args) -> int:
+    from . import params
+    from .params import ParameterError
+
     if args.action == "list":
         for name in params.builtin_names():
             obj = params.load(name)
@@ -40,34 +58,42 @@ def _cmd_params(args) -> int:
 
 
 def _format(obj) -> str:
-    from .report.compute import parameter_rows
+    from dataclasses import fields
 
-    if isinstance(obj, params.CableMaterial):
+    from .params import CableMaterial
+    from .params.table import format_array, parameter_rows
+    from .params.units import label
+
+    if isinstance(obj, CableMaterial):
         lines = [f"{obj.name} ({obj.source})"]
         for f in fields(obj):
             v = getattr(obj, f.name)
             if v is not None and f.metadata.get("quantity"):
-                lines.append(f"  {f.name:18s} {v:<14.6g} {f.metadata['doc']}")
+                unit = f"[{label(f.metadata['quantity'])}]"
+                lines.append(f"  {f.name:18s} {v:<12.6g} {unit:10s} {f.metadata['doc']}")
         return "\n".join(lines)
     lines = [f"{obj.name}: {obj.description}", f"source: {obj.source}",
              f"joints: {obj.n_joints}   DH rows: {obj.n_rows} ({obj.kinematics.convention})",
              f"actuator friction: {obj.actuator_friction}   cable: {obj.cable_material.name}",
              f"transmission ratio N_t = p/(2 pi N_g) [m/rad]: "
-             f"{np.array2string(obj.transmission_ratio, precision=4)}"]
+             f"{format_array(obj.transmission_ratio, 4)}"]
     section = None
     for row in parameter_rows(obj):
         if row.section != section:
             section = row.section
             lines.append(f"[{section}]")
-        value = row.value.replace("\n", " ")
-        lines.append(f"  {row.name:18s} {value}  [{row.unit}]  {row.description}")
+        unit = f"  [{row.unit}]" if row.unit else ""
+        lines.append(f"  {row.name:18s} {row.value}{unit}  {row.description}")
     return "\n".join(lines)
 
 
 def _cmd_report(args) -> int:
+    import numpy as np
+
+    from .params import load_robot
     from .report import build_report, write_report
 
-    robot = params.load_robot(args.robot)
+    robot = load_robot(args.robot)
     print(f"cdhr report: {robot.name} ({robot.n_joints} joints) -> {args.out}/index.html",
           flush=True)
     data = build_report(robot, fast=args.fast, progress=lambda name, sec: print(
@@ -87,6 +113,7 @@ def _cmd_simulate_bench(args) -> int:
     import json
     from pathlib import Path
 
+    from .fileio import atomic_write_text
     from .identification import bench
     from .identification.logs import write_log
 
@@ -105,8 +132,8 @@ def _cmd_simulate_bench(args) -> int:
     for log, path in zip(logs, paths, strict=True):
         write_log(path, log.columns)
         truth = path.with_suffix(".truth.json")
-        truth.write_text(json.dumps({"kind": log.kind, "rate_Hz": log.rate,
-                                     "truth": log.truth}, indent=2))
+        atomic_write_text(truth, json.dumps({"kind": log.kind, "rate_Hz": log.rate,
+                                             "truth": log.truth}, indent=2))
         extra = f" (sample length {log.truth['length']:g} m)" if "length" in log.truth else ""
         print(f"wrote {path}: {len(log.columns['time_s'])} rows at {log.rate:g} Hz{extra}; "
               f"true parameters in {truth}")
@@ -116,8 +143,11 @@ def _cmd_simulate_bench(args) -> int:
 def _cmd_identify(args) -> int:
     import json
 
+    from . import params
+    from .fileio import atomic_write_text
     from .identification import bushing, cable, harmonic
     from .identification.logs import parse_mapping, read_log
+    from .params import ParameterError
 
     mapping = parse_mapping(args.column)
     columns = {"harmonic": harmonic.COLUMNS, "bushing": bushing.COLUMNS,
@@ -148,30 +178,10 @@ def _cmd_identify(args) -> int:
     return 0
 
 
-def _load_requirements(path):
-    from .params.io import read_toml
-    from .synthesis.requirements import Requirements
-
-    if path is None:
-        return Requirements()
-    from pathlib import Path
-
-    doc = read_toml(Path(path))
-    table = doc.get("requirements", doc)
-    known = set(Requirements.__dataclass_fields__)
-    for key in table:
-        if key not in known:
-            raise ParameterError(f"{path}: [requirements] {key}: unknown field (known: "
-                                 f"{', '.join(sorted(known))})")
-    try:
-        return Requirements(**table)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{path}: [requirements] {exc}") from None
-
-
 def _cmd_synth(args) -> int:
     import numpy as np
 
+    from .params import ParameterError
     from .synthesis import export
 
     if args.what == "hinf":
@@ -205,8 +215,9 @@ def _cmd_synth(args) -> int:
             print(f"wrote {args.out}")
         return 0
     from .synthesis.inner import design_inner_loop
+    from .synthesis.requirements import load_requirements
 
-    req = _load_requirements(args.requirements)
+    req = load_requirements(args.requirements)
     design = design_inner_loop(args.robot, args.joint, requirements=req,
                                weights_kind=args.weights)
     disc = export.discretise(design.reduced, args.rate, method=args.method)
@@ -260,10 +271,11 @@ def _cmd_pulley(args) -> int:
     from pathlib import Path
 
     from . import pulley as pl
-    from .pulley.export import export_dxf, export_stl
+    from .params import ParameterError, load_robot
+    from .pulley.export import export_files
 
     if args.robot_joint is not None:
-        robot = params.load_robot(args.robot)
+        robot = load_robot(args.robot)
         try:
             pose = [float(v) for v in args.pose.split(",")] if args.pose else \
                 [-1.5707963267948966] + [0.0] * (robot.n_joints - 1)
@@ -292,13 +304,15 @@ def _cmd_pulley(args) -> int:
         raise pl.PulleySpecError(f"pulley design: the {args.method} design is infeasible; "
                                  "nothing written")
     n = len(chosen.pulleys)
-    for flag, writer in ((args.stl, export_stl), (args.dxf, export_dxf)):
+    files = {}
+    for flag, fmt in ((args.stl, "stl"), (args.dxf, "dxf")):
         if flag:
             base = Path(flag)
             for k in range(1, n + 1):
                 path = base if n == 1 else base.with_name(f"{base.stem}_{k}{base.suffix}")
-                writer(chosen, k, path)
-                print(f"wrote {path}")
+                files[path] = (fmt, k)
+    for info in export_files(chosen, files):        # all files or none
+        print(f"wrote {info.path}")
     if args.plot:
         from .plotting.pulley import plot_torque
 
@@ -313,6 +327,9 @@ def _cmd_pulley(args) -> int:
 def _parse_trajectory(spec: str | None, n: int):
     """``Q0:Q1:VMAX:AMAX`` (rad, rad, rad/s, rad/s^2, the same move for every joint) or the
     Table 3.2 move by default."""
+    import numpy as np
+
+    from .params import ParameterError
     from .validation.trajectory import JointTrajectory
 
     if spec is None:
@@ -328,9 +345,10 @@ def _parse_trajectory(spec: str | None, n: int):
 def _run_setup(args, default_trajectory: str | None = None):
     """Robot, checked trajectory, design and hardware of ``cdhr validate``/``robustness``
     (the trajectory is checked before the design is synthesised)."""
+    from .params import ParameterError, load_robot
     from .validation.hardware import HardwareModel
 
-    robot = params.load_robot(args.robot)
+    robot = load_robot(args.robot)
     traj = _parse_trajectory(args.trajectory or default_trajectory, robot.n_joints)
     try:
         traj.check(robot)
@@ -346,6 +364,7 @@ def _design_from_args(args):
     fresh synthesis, the outer gains and the switches."""
     from pathlib import Path
 
+    from .params import ParameterError, load_robot
     from .synthesis.outer import PDGravity
     from .validation.design import (
         CascadeDesign,
@@ -353,7 +372,7 @@ def _design_from_args(args):
         synthesised_design,
     )
 
-    robot = params.load_robot(args.robot)
+    robot = load_robot(args.robot)
     kp, kd = args.outer_gains
     switches = dict(gravity_compensation=not args.no_gravity_compensation,
                     friction_feedforward=not args.no_friction_feedforward,
@@ -399,6 +418,7 @@ def _write_outputs(args, result, figure: str, extra: dict | None = None) -> None
 
 
 def _cmd_validate(args) -> int:
+    from .params import ParameterError
     from .validation.validate import ValidationError, validate
 
     _robot, traj, design, hw = _run_setup(args)
@@ -441,6 +461,7 @@ def _cmd_robustness(args) -> int:
     import shutil
     from functools import partial
 
+    from .params import ParameterError
     from .validation.robustness import robustness
     from .validation.validate import validation_sample
 
@@ -467,6 +488,10 @@ def _cmd_plan(args) -> int:
     import json as _json
     from pathlib import Path
 
+    import numpy as np
+
+    from .fileio import atomic_write_text
+    from .params import ParameterError, load_robot
     from .trajectory import ScenarioError, load_scenario, plan_kinematic
 
     if (args.scenario is None) == (args.example is None):
@@ -504,7 +529,7 @@ def _cmd_plan(args) -> int:
         from .validation.design import synthesised_design
         from .validation.validate import ValidationError
 
-        robot = params.load_robot(args.robot or scenario.robot)
+        robot = load_robot(args.robot or scenario.robot)
         print(f"closed loop: synthesising the cascade of {robot.name} "
               f"({robot.n_joints} inner loops) ...", flush=True)
         design = synthesised_design(robot)
@@ -675,16 +700,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ParameterError as exc:
+    except Exception as exc:
+        code = _exit_code(exc)
+        if code is None:
+            raise
         print(f"cdhr: error: {exc}", file=sys.stderr)
-        return 2
-    except PulleyError as exc:
-        print(f"cdhr: error: {exc}", file=sys.stderr)
-        return 1
-    except (SimulationError, EquilibriumError, IdentificationError, LogError,
-            SynthesisError, GainError) as exc:
-        print(f"cdhr: error: {exc}", file=sys.stderr)
-        return 1
+        return code
 
 
 if __name__ == "__main__":

@@ -30,9 +30,12 @@ Rules (second-order prototype; each documented where applied):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import control
 import numpy as np
+
+from ..params.io import ParameterError, read_toml
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,51 @@ class Requirements:
         s_p = 2 * z * np.sqrt(2 + 4 * z * z + 2 * r) / (r + 4 * z * z - 1)
         t_p = 1 / (2 * z * np.sqrt(1 - z * z))
         return float(s_p), float(t_p)
+
+
+def load_requirements(path: str | Path | None = None) -> Requirements:
+    """Read inner-loop requirements from a TOML file (the defaults if ``path`` is None).
+
+    The file holds a ``[requirements]`` table (or the fields at top level) whose keys are
+    the :class:`Requirements` fields with their units in the name, SI
+    (``rise_time_s = 0.4``); fields left out keep the Table 3.1 defaults.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        TOML file, or None for ``Requirements()``.
+
+    Returns
+    -------
+    Requirements
+
+    Raises
+    ------
+    ParameterError
+        The file cannot be read, has an unknown field or a bad value (the one-line
+        message names the file and the field).
+
+    Examples
+    --------
+    >>> load_requirements().rise_time_s
+    0.5
+    """
+    if path is None:
+        return Requirements()
+    doc = read_toml(Path(path))
+    table = doc.get("requirements", doc)
+    known = set(Requirements.__dataclass_fields__)
+    for key, value in table.items():
+        if key not in known:
+            raise ParameterError(f"{path}: [requirements] {key}: unknown field (known: "
+                                 f"{', '.join(sorted(known))})")
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(f"{path}: [requirements] {key}: expected a number (SI "
+                                 f"unit in the name), got {value!r}")
+    try:
+        return Requirements(**table)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{path}: [requirements] {exc}") from None
 
 
 @dataclass(frozen=True, eq=False)

@@ -56,3 +56,31 @@ def test_bad_requirements():
         Requirements(rise_time_s=-1.0)
     with pytest.raises(ValueError, match="overshoot"):
         Requirements(overshoot=1.5)
+
+
+def test_load_requirements_from_toml(tmp_path):
+    from cdhr_design.params import ParameterError
+    from cdhr_design.synthesis.requirements import load_requirements
+
+    assert load_requirements(None) == Requirements()
+    path = tmp_path / "req.toml"
+    path.write_text("[requirements]\nrise_time_s = 0.4\novershoot = 0.1\n")
+    req = load_requirements(path)
+    assert (req.rise_time_s, req.overshoot) == (0.4, 0.1)
+    assert req.settling_time_s == Requirements().settling_time_s        # default kept
+    for body, key in (("rise_time = 0.4", "rise_time"), ("overshoot = 2.0", "overshoot"),
+                      ('rise_time_s = "fast"', "rise_time_s")):
+        path.write_text(f"[requirements]\n{body}\n")
+        with pytest.raises(ParameterError, match=key) as err:
+            load_requirements(path)
+        assert str(path) in str(err.value) and "\n" not in str(err.value)
+    with pytest.raises(ParameterError, match="cannot read"):
+        load_requirements(tmp_path / "missing.toml")
+
+
+def test_docstring_examples():
+    import doctest
+
+    from cdhr_design.synthesis import requirements
+
+    assert doctest.testmod(requirements).failed == 0
