@@ -57,3 +57,11 @@ def test_several_files_all_or_nothing(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]     # no temp left
     paths = atomic_write({tmp_path / "sub" / "a.txt": "é", tmp_path / "b.bin": b"\x00\x01"})
     assert [p.read_bytes() for p in paths] == ["é".encode(), b"\x00\x01"]
+
+
+def test_docstring_examples():
+    import doctest
+
+    from cdhr_design import fileio
+
+    assert doctest.testmod(fileio).failed == 0

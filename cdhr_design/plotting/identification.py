@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .save import save_figure
+
 
 def plot_fit(result, path=None):
     """Draw a FitResult (the layout depends on what was identified)."""
@@ -20,7 +22,7 @@ def plot_fit(result, path=None):
         fig = _cable(plt, result)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig
 

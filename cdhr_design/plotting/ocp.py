@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .save import save_figure
+
 
 def _plane_axes(points: np.ndarray) -> tuple[int, int]:
     """The two world axes along which the points spread most (the plane of motion)."""
@@ -104,5 +106,5 @@ def plot_elasticity_comparison(result, *, snapshots: int = 4, path=None, title=N
                  f"{result.factor_target:.3g} at the target)", fontsize=9)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
     return fig

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["plot_constraints", "plot_profiles", "plot_radius_comparison", "plot_torque"]
 
 _COLORS = {"analytic": "tab:red", "convex": "tab:blue", "refined": "tab:green"}
@@ -30,7 +32,7 @@ def _results(obj) -> list:
 def _finish(fig, path):
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
     return fig
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .save import save_figure
+
 
 def _plt():
     import matplotlib
@@ -44,7 +46,7 @@ def plot_step_response(step, path=None):
                  f"during [{step.t_on:g}, {step.t_off:g}] s (shaded)")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig
 
@@ -67,7 +69,7 @@ def plot_energy_audit(audit, path=None):
                  f"{audit.relative_error:.2e})")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig
 
@@ -89,6 +91,6 @@ def plot_modes(modes, path=None):
     ax.set_title("Elastic modes at the rest pose (actuators holding)")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

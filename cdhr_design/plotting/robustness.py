@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .save import save_figure
+
 PASS_COLOUR = "tab:green"
 FAIL_COLOUR = "tab:red"
 
@@ -85,6 +87,6 @@ def plot_robustness(result, path: str | Path | None = None, *, bins: int = 30,
     fig.suptitle(title + (f"\n{result.source}" if result.source else ""), fontsize=10)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from .save import save_figure
+
 
 def plot_simulation(result, outputs: Sequence[str] | None = None, *, labels=None,
                     title: str | None = None, path=None):
@@ -39,5 +41,5 @@ def plot_simulation(result, outputs: Sequence[str] | None = None, *, labels=None
         fig.suptitle(title)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
     return fig

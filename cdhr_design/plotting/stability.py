@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["plot_gain_margin"]
 
 
@@ -41,6 +43,6 @@ def plot_gain_margin(margin, path=None, *, title: str = ""):
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

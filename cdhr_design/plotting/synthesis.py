@@ -8,6 +8,8 @@ from pathlib import Path
 import control
 import numpy as np
 
+from .save import save_figure
+
 
 def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "reference"
                     ) -> list[Path]:
@@ -44,7 +46,7 @@ def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "ref
                  f"gamma = {design.synthesis.gamma_achieved:.3g}")
     fig.tight_layout()
     p1 = out / f"inner_J{design.joint}_frequency.png"
-    fig.savefig(p1, dpi=110)
+    save_figure(fig, p1, dpi=110)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 4))
     t = np.linspace(0, 3, 3001)
@@ -67,6 +69,6 @@ def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "ref
     ax.set_title(f"Joint {design.joint}: step response on the real plant (cf. Fig. 3.9a)")
     fig.tight_layout()
     p2 = out / f"inner_J{design.joint}_step.png"
-    fig.savefig(p2, dpi=110)
+    save_figure(fig, p2, dpi=110)
     plt.close(fig)
     return [p1, p2]

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["plot_errors", "plot_frames", "plot_joints", "plot_scenario", "scene_axes"]
 
 _AXIS_NAMES = "xyz"
@@ -31,7 +33,7 @@ def _plt():
 def _finish(fig, path):
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
     return fig
 
 

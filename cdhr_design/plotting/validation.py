@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .save import save_figure
+
 _PHASE_COLOURS = {"acceleration": "#f3d9d9", "constant velocity": "#d9e8f3", "rest": "#e3f3d9"}
 
 
@@ -36,7 +38,7 @@ def plot_validation(report, path=None):
                 wrap=True, va="center")
         if path is not None:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(path, dpi=110)
+            save_figure(fig, path, dpi=110)
             plt.close(fig)
         return fig
     fig, axes = plt.subplots(3, n, figsize=(5 * n, 8), sharex=True, squeeze=False)
@@ -64,6 +66,6 @@ def plot_validation(report, path=None):
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

@@ -5,11 +5,11 @@ from __future__ import annotations
 import html
 import json
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..fileio import new_directory
 from ..plotting.report_figures import plot_energy_audit, plot_modes, plot_step_response
 from .compute import ReportData
 
@@ -79,7 +79,7 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
     """
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=out.parent))
+    tmp = new_directory(out.parent, ".report-")       # 0o777 & ~umask, not mkdtemp's 0700
     try:
         plot_step_response(data.step, tmp / "step_response.png")
         plot_modes(data.modes, tmp / "modes.png")

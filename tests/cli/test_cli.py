@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 import subprocess
 import sys
 
@@ -60,9 +62,13 @@ def test_report_fast_writes_everything(tmp_path, capsys, robot, n_modes):
     out = tmp_path / "rep"
     assert main(["report", "--robot", robot, "--out", str(out), "--fast"]) == 0
     assert "  step simulation: " in capsys.readouterr().out     # progress per section
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~mask        # not mkdtemp's 0700
     for f in ("index.html", "summary.json", "step_response.png", "modes.png",
               "energy_audit.png"):
         assert (out / f).stat().st_size > 0
+        assert stat.S_IMODE((out / f).stat().st_mode) == 0o666 & ~mask
     summary = json.loads((out / "summary.json").read_text())
     assert summary["robot"] == robot
     assert all(v["passed_1e-9"] for v in summary["power_balance"])

@@ -1,0 +1,36 @@
+"""Saving a figure through the package's atomic writer."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from ..fileio import atomic_write_bytes
+
+__all__ = ["save_figure"]
+
+
+def save_figure(fig, path: str | Path, *, dpi: float = 110) -> Path:
+    """Render ``fig`` in memory and write it with :func:`cdhr_design.fileio.atomic_write`.
+
+    The file appears complete or not at all, with the permissions of any new file
+    (``0o666 & ~umask``); missing parent folders are created.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        Target file; its suffix (``.png``, ``.svg``, ``.pdf``) chooses the format.
+    dpi : float
+        Resolution, dots per inch.
+
+    Returns
+    -------
+    Path
+        The target.
+    """
+    path = Path(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix[1:].lower() or None, dpi=dpi)
+    return atomic_write_bytes(path, buf.getvalue())
