@@ -51,6 +51,10 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7, help="runs per command (median)")
     args = ap.parse_args(argv)
+    if sys.flags.dont_write_bytecode:
+        print("note: PYTHONDONTWRITEBYTECODE is set, so every run compiles the package's "
+              "sources again (an installed package keeps its bytecode); to measure that, run "
+              "with `env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX=/tmp/pyc`")
     base = _median_wall_time([sys.executable, "-c", "pass"], args.repeats)
     print(f"median of {args.repeats} runs; baseline `python -c pass` {base:.3f} s; "
           f"target {TARGET_S:.1f} s")
