@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -17,26 +17,11 @@ from ..compile_cache import have_compiler
 from ..models import robots
 from ..models.system import System
 from ..params import Robot, load_robot
-from ..params.schema import numeric_fields
-from ..params.units import label
+from ..params.table import ParameterRow, parameter_rows
 from ..simulation import simulate
 from ..simulation.energy import EnergyAudit, PowerBalanceCheck, energy_audit, power_balance_check
 from ..simulation.modes import ModalAnalysis, modal_analysis
 from ..simulation.simulate import SimulationResult
-
-SECTIONS = ("kinematics", "links", "motor", "driver", "screw", "cables", "routing",
-            "harmonic_friction", "bushing_friction", "force_sensors")
-
-
-@dataclass(frozen=True, eq=False)
-class ParameterRow:
-    """One line of the parameter table."""
-
-    section: str
-    name: str
-    value: str
-    unit: str
-    description: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,39 +74,6 @@ class ReportData:
     validation: dict | None = None
     trajectory: dict | None = None
     fast: bool = False
-
-
-def parameter_rows(robot: Robot) -> tuple[ParameterRow, ...]:
-    """The parameter set as table rows (values in SI with their units)."""
-    rows = []
-    for section in SECTIONS:
-        obj = getattr(robot, section)
-        if obj is None:
-            continue
-        for f in fields(obj):
-            value = getattr(obj, f.name)
-            if value is None:
-                continue
-            if f in numeric_fields(type(obj)):
-                arr = np.asarray(value, dtype=float)
-                doc = f.metadata["doc"]
-                if f.metadata["shape"] == "row_inertia":
-                    arr = np.array([np.diag(m) for m in arr])
-                    doc = "principal entries Ixx, Iyy, Izz of the inertia about the COM"
-                text = np.array2string(arr, precision=5, separator=", ",
-                                       max_line_width=90, suppress_small=False)
-                unit = label(f.metadata["quantity"])
-                rows.append(ParameterRow(section, f.name, text, unit, doc))
-            else:
-                rows.append(ParameterRow(section, f.name, str(value), "", f.metadata["doc"]))
-    mat = robot.cable_material
-    for f in numeric_fields(type(mat)):
-        value = getattr(mat, f.name)
-        if value is not None:
-            rows.append(ParameterRow("cable_material", f.name, f"{value:.5g}",
-                                     label(f.metadata["quantity"]),
-                                     f.metadata["doc"]))
-    return tuple(rows)
 
 
 def default_rest_guess(robot: Robot) -> np.ndarray:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import pytest
-
 from cdhr_design import params
 from cdhr_design.params.table import format_array, parameter_rows
 
@@ -14,17 +12,6 @@ def test_rows_carry_si_values_with_units():
     assert ind.unit == "H" and ind.value.startswith("[0.001139, 0.000691,")  # Table A.4, mH
     assert rows[("kinematics", "convention")].unit == ""
     assert all(r.description for r in rows.values())
-
-
-@pytest.mark.parametrize("name", ["planar6_ansaldo", "two_link_rig"])
-def test_report_lists_the_same_fields(name):
-    """report.compute keeps its own copy (3-5 decimals) until it imports this one."""
-    from cdhr_design.report import compute
-
-    robot = params.load_robot(name)
-    ours = [(r.section, r.name, r.unit, r.description) for r in parameter_rows(robot)]
-    assert ours == [(r.section, r.name, r.unit, r.description)
-                    for r in compute.parameter_rows(robot)]
 
 
 def test_values_have_significant_digits():
