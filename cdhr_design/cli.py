@@ -38,6 +38,18 @@ def _exit_code(exc: BaseException) -> int | None:
     return None
 
 
+def _cmd_cache(args) -> int:
+    from . import compile_cache
+
+    if args.action == "clear":
+        info = compile_cache.clear_cache()
+        print(f"removed {info.entries} compiled function{'' if info.entries == 1 else 's'} "
+              f"({info.size_bytes / 1e6:.1f} MB) from {info.path}")
+    else:
+        print(compile_cache.cache_info())
+    return 0
+
+
 def _cmd_params(args) -> int:
     from . import params
     from .params import ParameterError
@@ -692,6 +704,10 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--json", help="plan summary JSON")
     pn.add_argument("--plot", help="directory for the figures")
     pn.set_defaults(func=_cmd_plan)
+    pc = sub.add_parser("cache", help="the compile cache of CasADi functions "
+                                      "(~/.cache/cdhr_design, or $CDHR_CACHE_DIR)")
+    pc.add_argument("action", choices=["info", "clear"])
+    pc.set_defaults(func=_cmd_cache)
     return p
 
 

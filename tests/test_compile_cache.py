@@ -59,3 +59,14 @@ def test_nothing_outside_the_cache_and_clear(cache) -> None:
     info = cc.clear_cache()
     assert info.entries == 1 and cc.cache_info().entries == 0
     assert keep.read_text() == "mine"                       # only what it wrote is deleted
+
+
+def test_cache_command(cache, capsys) -> None:
+    from cdhr_design.cli import main
+
+    cc.compiled(_run_function(3.0))
+    assert main(["cache", "info"]) == 0
+    assert "1 compiled function," in capsys.readouterr().out
+    assert main(["cache", "clear"]) == 0
+    assert "removed 1 compiled function " in capsys.readouterr().out
+    assert cc.cache_info().entries == 0
