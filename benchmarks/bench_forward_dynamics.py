@@ -31,7 +31,12 @@ from collections.abc import Callable
 
 import casadi as ca
 import numpy as np
-import pinocchio as pin
+
+try:
+    import pinocchio as pin
+except ImportError:
+    raise SystemExit("bench_forward_dynamics needs pinocchio: pip install '.[test]' "
+                     "(package pin)") from None
 
 from cdhr_design.models.multibody import Chain, spd_solve
 from cdhr_design.models.robots import chain_of
