@@ -147,6 +147,24 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
         raise ValueError(f"rosenbrock_step: dt must be > 0 and substeps a positive integer, "
                          f"got dt={dt!r}, substeps={substeps!r}")
+    key = (id(system), float(dt), int(substeps), tableau, bool(quadratures))
+    hit = _STEPS.get(key)
+    if hit is not None and hit[0] is system:
+        return hit[1]
+    step = _build_step(system, dt, substeps, tableau, quadratures)
+    if len(_STEPS) > 32:
+        _STEPS.clear()
+    _STEPS[key] = (system, step)
+    return step
+
+
+#: built steps per (system, dt, substeps, tableau, quadratures): the validator, the
+#: linearised closed loop and a sweep's replays of one model share one symbolic step
+_STEPS: dict[tuple, tuple[System, ca.Function]] = {}
+
+
+def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTableau,
+                quadratures: bool) -> ca.Function:
     nx = system.nx
     if quadratures:
         z = ca.SX.sym("z", nx + 2)

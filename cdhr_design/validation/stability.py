@@ -120,7 +120,7 @@ class Linearisation:
     once and linearised at any pose: :meth:`equilibrium`, :meth:`at`."""
 
     def __init__(self, design: CascadeDesign, plant: Robot | None, substeps: int,
-                 cable_damping_time: float):
+                 cable_damping_time: float, system=None):
         from ..simulation.sampled import _period
 
         self.design = design
@@ -128,10 +128,13 @@ class Linearisation:
         if self.plant.n_joints != design.robot.n_joints:
             raise ValueError(f"plant {self.plant.name} has {self.plant.n_joints} joints, "
                              f"the design {design.robot.n_joints}")
-        pulleys = design.pulley_tables() or None
-        opts = robots.ModelOptions(actuator="torque_mode", friction=False,
-                                   cable_damping_time=cable_damping_time, pulleys=pulleys)
-        self.system = robots.build(self.plant, opts)
+        if system is None:
+            pulleys = design.pulley_tables() or None
+            opts = robots.ModelOptions(actuator="torque_mode", friction=False,
+                                       cable_damping_time=cable_damping_time, pulleys=pulleys)
+            system = robots.build(self.plant, opts)
+        #: the plant model (given: another linearisation's, whose plant step is reused)
+        self.system = system
         self.ctrl = CascadeController(design, LINEARISED_HARDWARE)
         self.dt = 1.0 / design.rate
         period = _period(self.system, self.ctrl.function, self.ctrl.measurements, self.dt,
@@ -325,7 +328,7 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
     poses = np.atleast_2d(np.asarray(poses, float))
     one = Linearisation(design, plant, substeps, cable_damping_time)
     two = Linearisation(design.with_(inner=tuple(c.scaled(2.0) for c in design.inner)),
-                        plant, substeps, cable_damping_time)
+                        plant, substeps, cable_damping_time, system=one.system)
     grid = np.linspace(0.0, scale_max, 161)[1:]
     lower = np.full(len(poses), np.nan)
     upper = np.full(len(poses), np.nan)
