@@ -95,20 +95,67 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import control
 import cvxpy as cp
 import numpy as np
 
-__all__ = ["HinfResult", "SynthesisError", "generalized_plant", "hinf_lmi"]
+__all__ = ["BOUND_LIMITED", "CLARABEL_SETTINGS", "METHODS", "OPTIMAL", "OPTIMAL_INACCURATE",
+           "STATUSES", "HinfResult", "SynthesisError", "generalized_plant", "hinf_lmi",
+           "hinf_riccati", "hinf_syn", "riccati_assumptions"]
 
 _BACKOFF_RETRIES = (1.02, 1.05, 1.2)
 _EPS_REL = 1e-9  # strictness margin of the LMIs, relative to the largest plant-data entry
 _BETA_FACTOR = 2.0  # conditioning SDP: X, Y <= _BETA_FACTOR * (least feasible bound)
 _OK_STATUSES = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+#: Clarabel settings used by every SDP here, pinned rather than left to the version's
+#: defaults (those of Clarabel 0.9-0.11, where they agree).
+CLARABEL_SETTINGS = {
+    "max_iter": 200,
+    "tol_gap_abs": 1e-8,
+    "tol_gap_rel": 1e-8,
+    "tol_feas": 1e-8,
+    "tol_infeas_abs": 1e-8,
+    "tol_infeas_rel": 1e-8,
+    "tol_ktratio": 1e-6,
+    "reduced_tol_gap_abs": 5e-5,
+    "reduced_tol_gap_rel": 5e-5,
+    "reduced_tol_feas": 1e-4,
+    "reduced_tol_infeas_abs": 5e-12,
+    "reduced_tol_infeas_rel": 5e-5,
+    "reduced_tol_ktratio": 1e-4,
+    "equilibrate_enable": True,
+    "equilibrate_max_iter": 10,
+    "equilibrate_min_scaling": 1e-4,
+    "equilibrate_max_scaling": 1e4,
+    "static_regularization_enable": True,
+    "static_regularization_constant": 1e-8,
+    "dynamic_regularization_enable": True,
+    "dynamic_regularization_eps": 1e-13,
+    "dynamic_regularization_delta": 2e-7,
+    "iterative_refinement_enable": True,
+    "presolve_enable": True,
+    "chordal_decomposition_enable": True,
+    "max_step_fraction": 0.99,
+}
 _INFEASIBLE_STATUSES = (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE)
+
+
+#: The level is the optimum to the solver's accuracy: the LMI level converged as the bound on
+#: the Lyapunov variables was raised (solver status optimal), or the Riccati bisection
+#: converged to its relative tolerance.
+OPTIMAL = "optimal"
+#: As :data:`OPTIMAL`, but the SDP that gave the level ended ``optimal_inaccurate``.
+OPTIMAL_INACCURATE = "optimal_inaccurate"
+#: The LMI level was still falling at the largest bound on the Lyapunov variables: the
+#: optimum lies lower (it needs larger, worse conditioned Lyapunov matrices).
+BOUND_LIMITED = "bound_limited"
+#: Every status a :class:`HinfResult` can carry.
+STATUSES = (OPTIMAL, OPTIMAL_INACCURATE, BOUND_LIMITED)
+#: The solution paths: ``"lmi"`` (:func:`hinf_lmi`) and ``"riccati"`` (:func:`hinf_riccati`).
+METHODS = ("lmi", "riccati")
 
 
 class SynthesisError(ValueError):
@@ -117,17 +164,19 @@ class SynthesisError(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class HinfResult:
-    """Result of :func:`hinf_lmi`.
+    """Result of :func:`hinf_syn`, :func:`hinf_lmi` or :func:`hinf_riccati`.
 
     Attributes
     ----------
     controller : control.StateSpace
         Full-order controller, ``u = K y`` (python-control ``hinfsyn`` sign convention).
     gamma_lmi : float
-        Optimal H-infinity level returned by the SDP (before the backoff).
+        Optimal H-infinity level returned by the SDP (before the backoff); ``nan`` when the
+        LMI path was not run.
     gamma_achieved : float
-        ``||T_zw||_inf`` of the closed loop with ``controller``, computed independently of
-        the SDP (``inf`` if the loop is unstable).
+        ``||T_zw||_inf`` of the closed loop with ``controller`` on the plant as given,
+        computed independently of the solvers (SLICOT ``AB13DD`` via ``control.linfnorm``;
+        ``inf`` if the loop is unstable).
     stable : bool
         All closed-loop poles in the open left half plane.
     closed_loop : control.StateSpace
@@ -135,9 +184,17 @@ class HinfResult:
     closed_loop_poles : numpy.ndarray
         Poles of ``closed_loop``, rad/s.
     status : str
-        Solver status text of the SDPs (optimum, re-solve).
+        Machine-readable quality of the level, one of :data:`STATUSES`.
     time_s : float
         Wall time of the whole synthesis, s.
+    method : str
+        The path that produced ``controller``, one of :data:`METHODS`.
+    gamma_riccati : float
+        Verified closed-loop level of the Riccati path on the plant as given (``nan`` when
+        it was not run: a singular plant, or ``method="lmi"``).
+    detail : str
+        Human-readable account: solver statuses of the SDPs, the backoff used, the
+        regularisation of the Riccati path and why the result was chosen.
     """
 
     controller: control.StateSpace
@@ -148,6 +205,9 @@ class HinfResult:
     closed_loop_poles: np.ndarray
     status: str
     time_s: float
+    method: str = "lmi"
+    gamma_riccati: float = float("nan")
+    detail: str = ""
 
     def to_json(self) -> dict:
         """Return a JSON-serialisable summary with the controller matrices.
@@ -156,16 +216,25 @@ class HinfResult:
         -------
         dict
             Keys ``"A", "B", "C", "D"`` (controller matrices as lists of rows),
-            ``"gamma_achieved", "gamma_lmi", "stable", "time_s"``.
+            ``"gamma_achieved", "gamma_lmi", "gamma_riccati"`` (``None`` for ``nan``),
+            ``"method", "status", "detail", "stable", "time_s"``.
         """
         k = self.controller
+
+        def num(x):
+            return float(x) if np.isfinite(x) else None
+
         return {
             "A": np.asarray(k.A, dtype=float).tolist(),
             "B": np.asarray(k.B, dtype=float).tolist(),
             "C": np.asarray(k.C, dtype=float).tolist(),
             "D": np.asarray(k.D, dtype=float).tolist(),
-            "gamma_achieved": float(self.gamma_achieved),
-            "gamma_lmi": float(self.gamma_lmi),
+            "gamma_achieved": num(self.gamma_achieved),
+            "gamma_lmi": num(self.gamma_lmi),
+            "gamma_riccati": num(self.gamma_riccati),
+            "method": self.method,
+            "status": self.status,
+            "detail": self.detail,
             "stable": bool(self.stable),
             "time_s": float(self.time_s),
         }
@@ -316,7 +385,10 @@ def hinf_lmi(
             f"{what} at every level tried (gamma_opt = {gamma_opt:.6g}, {status1}); "
             "tried " + "; ".join(failures)
         )
-    gamma_ach, k, cl, poles, status = best
+    gamma_ach, k, cl, poles, detail = best
+    lev0 = levels[0]
+    status = (BOUND_LIMITED if lev0.limited else
+              OPTIMAL_INACCURATE if lev0.solver_status == cp.OPTIMAL_INACCURATE else OPTIMAL)
     return HinfResult(
         controller=control.ss(*k),
         gamma_lmi=float(gamma_opt),
@@ -326,7 +398,363 @@ def hinf_lmi(
         closed_loop_poles=poles,
         status=status,
         time_s=time.perf_counter() - t_start,
+        method="lmi",
+        detail=detail,
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Riccati (Glover-Doyle) path and the choice between the two
+# ---------------------------------------------------------------------------------------
+
+
+def riccati_assumptions(plant: control.StateSpace, nmeas: int, ncon: int) -> tuple[str, ...]:
+    """The Glover-Doyle assumptions the generalized plant fails (empty: it is regular).
+
+    Checked: (A2) ``D12`` full column rank and ``D21`` full row rank; (A3)
+    ``[[A - jw I, B2], [C1, D12]]`` full column rank and (A4) ``[[A - jw I, B1], [C2, D21]]``
+    full row rank for every real ``w``.  With (A2), (A3) is the absence of unobservable
+    imaginary-axis modes of ``(C1', A - B2 D12^+ C1)``, ``C1' = (I - D12 D12^+) C1``, and (A4)
+    the absence of uncontrollable ones of ``(A - B1 D21^+ C2, B1 (I - D21^+ D21))``
+    (PBH test at the eigenvalues within ``1e-9 |lambda|`` of the axis, relative rank
+    tolerance ``1e-9``).  Stabilisability and detectability (A1) are not checked here; the
+    synthesis verifies the closed loop.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Number of measurements and of controls.
+
+    Returns
+    -------
+    tuple of str
+        ``"A2: D12 ..."``, ``"A3: ..."``, ``"A4: ..."`` for each assumption that fails.
+    """
+    return _riccati_failures(_partition(plant, nmeas, ncon))
+
+
+def _riccati_failures(parts) -> tuple[str, ...]:
+    A, B1, B2, C1, C2, D11, D12, D21, _ = parts
+    out = []
+
+    def full_rank(m):
+        sv = np.linalg.svd(m, compute_uv=False)
+        return sv.size == min(m.shape) and sv.size > 0 and sv[-1] > 1e-9 * max(sv[0], 1e-300)
+
+    if not full_rank(D12) or D12.shape[0] < D12.shape[1]:
+        out.append("A2: D12 is not of full column rank")
+    if not full_rank(D21) or D21.shape[1] < D21.shape[0]:
+        out.append("A2: D21 is not of full row rank")
+    if out:
+        return tuple(out)
+    p12, p21 = np.linalg.pinv(D12), np.linalg.pinv(D21)
+    if _axis_modes(A - B2 @ p12 @ C1, ((np.eye(D12.shape[0]) - D12 @ p12) @ C1).T, dual=True):
+        out.append("A3: [A - jw I, B2; C1, D12] loses column rank on the imaginary axis")
+    if _axis_modes(A - B1 @ p21 @ C2, B1 @ (np.eye(D21.shape[1]) - p21 @ D21)):
+        out.append("A4: [A - jw I, B1; C2, D21] loses row rank on the imaginary axis "
+                   "(a mode on the axis not reached by the disturbances)")
+    return tuple(out)
+
+
+def _axis_modes(a: np.ndarray, b: np.ndarray, dual: bool = False) -> list[complex]:
+    """Eigenvalues of ``a`` on the imaginary axis that are uncontrollable from ``b``
+    (``dual``: unobservable through ``b^T``): ``|v^H b| <= 1e-9 ||b||`` for the unit left
+    eigenvector ``v``.  The eigenvector test, unlike the rank of ``[a - lambda I, b]``, is
+    not masked by fast, strongly coupled modes elsewhere in ``a``."""
+    from scipy import linalg
+
+    if dual:
+        a = a.T
+    lam, vl = linalg.eig(a, left=True, right=False)
+    bnorm = float(np.linalg.norm(b)) if b.size else 0.0
+    scale = max(1.0, float(np.max(np.abs(a))))
+    modes = []
+    for k, mu in enumerate(lam):
+        if abs(mu.real) > 1e-9 * max(abs(mu), scale):
+            continue
+        v = vl[:, k] / np.linalg.norm(vl[:, k])
+        if bnorm == 0.0 or np.linalg.norm(v.conj() @ b) <= 1e-9 * bnorm:
+            modes.append(complex(mu))
+    return modes
+
+
+def _input_disturbance(parts, delta: float):
+    """Plant with the extra disturbance ``delta * s * u``-channel (``s`` matches the sizes of
+    the ``w`` and ``u`` columns): ``B1' = [B1, d B2]``, ``D11' = [D11, d D12]``,
+    ``D21' = [D21, d D22]``.  Any controller's closed-loop norm on the plant is at most its
+    norm on this one."""
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = parts
+    wmax = float(np.max(np.abs(np.vstack([B1, D11, D21])), initial=0.0))
+    umax = float(np.max(np.abs(np.vstack([B2, D12, D22])), initial=0.0))
+    d = delta * (wmax / umax if wmax > 0 and umax > 0 else 1.0)
+    return (A, np.hstack([B1, d * B2]), B2, C1, C2, np.hstack([D11, d * D12]), D12,
+            np.hstack([D21, d * D22]), D22)
+
+
+def _riccati_controller(parts, gamma: float):
+    """Central Glover-Doyle controller at the level ``gamma`` (SLICOT ``SB10FD``), for the
+    plant with ``D22`` (loop transformation); ``None`` where ``SB10FD`` reports that no
+    admissible controller exists at ``gamma`` or fails."""
+    from slycot import sb10fd
+    from slycot.exceptions import SlycotError
+
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = parts
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    D = np.block([[D11, D12], [D21, np.zeros_like(D22)]])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ak, bk, ck, dk, _ = sb10fd(A.shape[0], B.shape[1], C.shape[0], B2.shape[1],
+                                       C2.shape[0], gamma, A, B, C, D)
+    except (SlycotError, ValueError, ArithmeticError):
+        return None
+    try:
+        return _remove_d22(ak, bk, ck, dk, D22)
+    except SynthesisError:
+        return None
+
+
+def _riccati_bisection(parts, verify_parts, rtol: float):
+    """Least level (to ``rtol``) at which the central controller is verified: closed loop on
+    ``parts`` stable with ``||T_zw||_inf <= gamma``; returns the best verified controller
+    ``(norm on verify_parts, k, closed loop, poles, gamma, steps)`` or ``None``."""
+    steps = 0
+
+    def attempt(g):
+        nonlocal steps
+        steps += 1
+        k = _riccati_controller(parts, g)
+        if k is None or not all(np.all(np.isfinite(m)) for m in k):
+            return None
+        try:
+            cl = _closed_loop(parts, *k)
+        except SynthesisError:
+            return None
+        if not np.all(np.linalg.eigvals(cl[0]).real < 0.0):
+            return None
+        norm = _hinf_norm(*cl)
+        return (norm, k) if norm <= g * (1.0 + 1e-9) else None
+
+    hi, lo, ok = 1.0, 0.0, attempt(1.0)
+    while ok is None and hi < 1e12:
+        lo, hi = hi, 4.0 * hi
+        ok = attempt(hi)
+    if ok is None:
+        return None
+    best = ok
+    if lo == 0.0:
+        lo = hi
+        while lo > 1e-12:
+            lo = 0.25 * lo
+            got = attempt(lo)
+            if got is None:
+                break
+            hi, best = lo, min(best, got, key=lambda r: r[0])
+        else:
+            lo = 0.0
+    while lo > 0.0 and hi > lo * (1.0 + rtol):
+        mid = np.sqrt(lo * hi)
+        got = attempt(mid)
+        if got is None:
+            lo = mid
+        else:
+            hi, best = mid, min(best, got, key=lambda r: r[0])
+    k = best[1]
+    cl = _closed_loop(verify_parts, *k)
+    poles = np.linalg.eigvals(cl[0])
+    if not np.all(poles.real < 0.0):
+        return None
+    return _hinf_norm(*cl), k, cl, poles, hi, steps
+
+
+def hinf_riccati(
+    plant: control.StateSpace,
+    nmeas: int,
+    ncon: int,
+    *,
+    rtol: float = 1e-4,
+    regularisation: tuple[float, ...] = (1e-1, 1e-2, 1e-3),
+    verbose: bool = False,
+) -> HinfResult:
+    """Full-order H-infinity synthesis by the Riccati (Glover-Doyle) formulas, certified.
+
+    The level is found by bisection: at each trial ``gamma`` the central controller of
+    SLICOT ``SB10FD`` (the fixed-level routine of python-control's ``hinfsyn``) is formed
+    and *accepted only if verified*: the closed loop is stable and its H-infinity norm,
+    computed independently (SLICOT ``AB13DD``), is at most ``gamma``.  The bisection stops
+    when the accepted and rejected levels are within ``rtol``; the result is the best
+    verified controller, so it does not depend on ``SB10AD``'s own gamma iteration (which
+    returned a destabilising controller on the inner-loop plant of chapter 3).
+
+    A plant whose only failed assumption is (A4) (an imaginary-axis mode, such as the
+    integrator of the nominal joint plant B.4, that the disturbances do not reach) is
+    regularised by a small disturbance at the plant input, ``w' = [w; d]``, ``d`` entering
+    like ``u`` scaled by ``delta`` times the ratio of the largest ``w`` and ``u`` column
+    entries.  Every controller's norm on the plant is at most its norm on the regularised
+    plant, so ``gamma_opt(P) <= gamma_opt(P_delta)``; a small ``delta`` is closer to the
+    plant but the Riccati solutions grow like ``1/delta``.  Each ``delta`` of
+    ``regularisation`` is tried and the controller with the least verified norm on the
+    plant as given is kept.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous-time generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Number of measurements ``y`` and of controls ``u`` (the last outputs / inputs).
+    rtol : float, optional
+        Relative width of the final bisection bracket, -.
+    regularisation : tuple of float, optional
+        Relative sizes ``delta`` of the input disturbance tried where (A4) fails, -.
+    verbose : bool, optional
+        Print the levels found.
+
+    Returns
+    -------
+    HinfResult
+        ``method="riccati"``, ``status=OPTIMAL``, ``gamma_lmi = nan``, ``gamma_riccati =
+        gamma_achieved`` (closed-loop norm on ``plant``).
+
+    Raises
+    ------
+    SynthesisError
+        If the plant fails the Glover-Doyle assumptions (other than an (A4) failure that
+        the regularisation removes; the message lists them), or no level up to ``1e12``
+        gives a verified controller.
+    """
+    t_start = time.perf_counter()
+    if not (np.isfinite(rtol) and 0 < rtol < 1):
+        raise SynthesisError(f"rtol must be in (0, 1), got {rtol}")
+    parts = _partition(plant, nmeas, ncon)
+    fails = _riccati_failures(parts)
+    candidates = [(None, parts)]
+    if fails:
+        regs = [(d, _input_disturbance(parts, d)) for d in regularisation if d > 0]
+        if not (all(f.startswith("A4") for f in fails) and regs
+                and not _riccati_failures(regs[0][1])):
+            raise SynthesisError("the plant is not regular for the Riccati synthesis: "
+                                 + "; ".join(fails))
+        candidates = regs
+    best, tried = None, []
+    for delta, cand in candidates:
+        got = _riccati_bisection(cand, parts, rtol)
+        label = "plant as given" if delta is None else f"input disturbance delta = {delta:g}"
+        tried.append(f"{label}: " + (f"level {got[4]:.7g} ({got[5]} SB10FD solves), "
+                                     f"{got[0]:.7g} on the plant" if got else "no verified "
+                                     "controller"))
+        if verbose:
+            print(f"hinf_riccati: {tried[-1]}")
+        if got is not None and (best is None or got[0] < best[0][0]):
+            best = (got, delta)
+    if best is None:
+        raise SynthesisError("no verified Riccati controller at any level up to 1e12 ("
+                             + "; ".join(tried) + ")")
+    (norm, k, cl, poles, _g, _n), _delta = best
+    k = _balance_controller(*k)
+    return HinfResult(
+        controller=control.ss(*k), gamma_lmi=float("nan"), gamma_achieved=float(norm),
+        stable=True, closed_loop=control.ss(*cl), closed_loop_poles=poles, status=OPTIMAL,
+        time_s=time.perf_counter() - t_start, method="riccati", gamma_riccati=float(norm),
+        detail="Riccati bisection (SB10FD, each level verified): " + "; ".join(tried),
+    )
+
+
+def hinf_syn(
+    plant: control.StateSpace,
+    nmeas: int,
+    ncon: int,
+    *,
+    method: str = "auto",
+    backoff: float = 1.01,
+    bound: float | None = None,
+    solver: str = "CLARABEL",
+    rtol: float = 1e-4,
+    regularisation: tuple[float, ...] = (1e-1, 1e-2, 1e-3),
+    verbose: bool = False,
+) -> HinfResult:
+    """Full-order H-infinity synthesis by the LMI path, the Riccati path, or both.
+
+    ``method="auto"`` runs :func:`hinf_riccati` where the plant is regular (possibly after
+    its input-disturbance regularisation) and :func:`hinf_lmi` in every case; the LMI
+    controller is taken only when its verified closed-loop norm is not above the Riccati
+    one, else the Riccati controller (``method`` of the result says which).  An SDP
+    solver that stalls above the optimum on an ill-conditioned problem (the inner-loop
+    plant of chapter 3: 1.22 against 1.10 with Clarabel 0.11) therefore cannot change the
+    result, which is then set by SLICOT alone.  Singular plants (``D21 = 0``, rank-deficient
+    ``D12``, zeros on the axis) have the LMI path only.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous-time generalized plant, inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Number of measurements and of controls.
+    method : {"auto", "lmi", "riccati"}, optional
+        Solution path.
+    backoff, bound, solver
+        Of :func:`hinf_lmi`.
+    rtol, regularisation
+        Of :func:`hinf_riccati`.
+    verbose : bool, optional
+        Print the progress.
+
+    Returns
+    -------
+    HinfResult
+        The chosen controller; ``gamma_lmi`` and ``gamma_riccati`` report both paths.
+
+    Raises
+    ------
+    SynthesisError
+        If ``method`` is unknown or the requested path(s) fail.
+
+    Examples
+    --------
+    >>> import control
+    >>> s = control.tf("s")
+    >>> P = control.augw(1 / (s + 1) ** 2, (s + 10) / (10 * s + 1), control.tf(0.1, 1))
+    >>> res = hinf_syn(P, 1, 1)  # doctest: +SKIP
+    >>> res.method, res.status  # doctest: +SKIP
+    ('riccati', 'optimal')
+    """
+    if method not in ("auto", *METHODS):
+        raise SynthesisError(f"method must be 'auto', 'lmi' or 'riccati', got {method!r}")
+    lmi_kw = {"backoff": backoff, "bound": bound, "solver": solver, "verbose": verbose}
+    if method == "lmi":
+        return hinf_lmi(plant, nmeas, ncon, **lmi_kw)
+    if method == "riccati":
+        return hinf_riccati(plant, nmeas, ncon, rtol=rtol, regularisation=regularisation,
+                            verbose=verbose)
+    t_start = time.perf_counter()
+    ric, why = None, ""
+    try:
+        ric = hinf_riccati(plant, nmeas, ncon, rtol=rtol, regularisation=regularisation,
+                           verbose=verbose)
+    except SynthesisError as err:
+        if "rtol" in str(err) or "nmeas" in str(err) or "ncon" in str(err):
+            raise
+        why = f"Riccati path not used: {err}"
+    try:
+        lmi = hinf_lmi(plant, nmeas, ncon, **lmi_kw)
+    except SynthesisError as err:
+        if ric is None:
+            raise
+        return replace(ric, time_s=time.perf_counter() - t_start,
+                       detail=f"{ric.detail}; LMI path failed: {err}")
+    if ric is None:
+        return replace(lmi, time_s=time.perf_counter() - t_start, detail=f"{lmi.detail}; {why}")
+    g_ric = ric.gamma_achieved
+    if lmi.gamma_achieved <= g_ric:
+        return replace(lmi, gamma_riccati=g_ric, time_s=time.perf_counter() - t_start,
+                       detail=(f"LMI closed-loop level {lmi.gamma_achieved:.7g} not above the "
+                               f"Riccati one {g_ric:.7g}: LMI controller. LMI: {lmi.detail}; "
+                               f"{ric.detail}"))
+    return replace(ric, gamma_lmi=lmi.gamma_lmi, time_s=time.perf_counter() - t_start,
+                   detail=(f"Riccati closed-loop level {g_ric:.7g} below the LMI one "
+                           f"{lmi.gamma_achieved:.7g} ({lmi.status}): Riccati controller. "
+                           f"{ric.detail}; LMI: {lmi.detail}"))
 
 
 def _optimal_levels(scaled: _Scaled, dims, bound: float, solver: str, verbose: bool):
@@ -548,6 +976,8 @@ class _Level(NamedTuple):
     ctx: _Context
     R: np.ndarray
     S: np.ndarray
+    solver_status: str = cp.OPTIMAL  # cvxpy status of the SDP that gave the level
+    limited: bool = False  # the level was still falling at the largest bound
 
 
 class _CovLmi:
@@ -611,8 +1041,13 @@ class _Context:
     # -- solving -------------------------------------------------------------------------
 
     def _solve(self, prob: cp.Problem, what: str, **opts) -> str:
-        """Solve; map exceptions to :class:`SynthesisError`; return the status."""
-        kwargs = opts if self.solver.upper() == "CLARABEL" else {}
+        """Solve; map exceptions to :class:`SynthesisError`; return the status.
+
+        Clarabel gets every setting that decides its answer explicitly
+        (:data:`CLARABEL_SETTINGS`, overridden by ``opts``), so that a change of its defaults
+        between versions does not change the synthesis.
+        """
+        kwargs = {**CLARABEL_SETTINGS, **opts} if self.solver.upper() == "CLARABEL" else {}
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -676,7 +1111,7 @@ class _Context:
         if (status in _OK_STATUSES and g is not None and np.isfinite(g) and g > 0
                 and R.value is not None and S.value is not None):
             text = f"{form} SDP (bound {bound:g}): {status}"
-            return _Level(float(g), bound, text, self, R.value, S.value)
+            return _Level(float(g), bound, text, self, R.value, S.value, str(status))
         return status
 
     def optimal_level(self) -> list[_Level]:
@@ -718,7 +1153,7 @@ class _Context:
                 break
         else:
             if found and np.isfinite(gain) and gain > 1e-2 and found[-1].bound == bounds[-1]:
-                found[-1] = found[-1]._replace(text=found[-1].text + (
+                found[-1] = found[-1]._replace(limited=True, text=found[-1].text + (
                     " (level still falling at the largest bound: bound-limited, the Lyapunov "
                     "variables would need larger norms)"))
         if not found:
@@ -914,11 +1349,11 @@ def _closed_loop(parts, ak, bk, ck, dk):
 
 
 def _hinf_norm(a, b, c, d) -> float:
-    """H-infinity norm of a stable system (SLICOT AB13DD, else Hamiltonian bisection)."""
-    sys = control.ss(a, b, c, d)
+    """H-infinity norm of a stable system, SLICOT ``AB13DD`` (``control.linfnorm``)."""
     try:
-        return float(control.linfnorm(sys, tol=1e-10)[0])
-    except (control.ControlSlycot, ImportError, ValueError, ArithmeticError):
-        return float(control.norm(sys, p="inf", tol=1e-8, method="scipy", print_warning=False))
+        return float(control.linfnorm(control.ss(a, b, c, d), tol=1e-10)[0])
+    except (control.ControlSlycot, ImportError) as err:
+        raise SynthesisError("the closed-loop norm needs slycot (SLICOT AB13DD): "
+                             f"{err}") from err
 
 

@@ -4,7 +4,8 @@ Pipeline for one joint: plants from the models (:mod:`plant`), nominal plant (B.
 uncertainty weight W_u (3.13), weights from the requirements (or B.7-B.10 as printed),
 W3 = max(|W_T|, |W_u|) on the shaped band (:func:`third_weight`), the mixed-sensitivity generalised
 plant [W1 S; W2 G_c S; W3 T] (python-control ``augw``), LMI H-infinity synthesis
-(:func:`hinf.hinf_lmi`), reduction of the controller by removing its fast modes
+(:func:`hinf.hinf_syn`: the LMI and, on the input-regularised plant, the certified Riccati
+path, the better verified one kept), reduction of the controller by removing its fast modes
 (DC gain matched, as "the simplification of the high-frequency poles" of appendix B) and
 then balanced truncation to the least order that still meets the requirements and the
 restoration of the integrator that W1's near-integrator stands for,
@@ -21,7 +22,7 @@ import control
 import numpy as np
 
 from ..params import Robot, load_robot
-from .hinf import HinfResult, SynthesisError, hinf_lmi
+from .hinf import HinfResult, SynthesisError, hinf_syn
 from .plant import JointPlants, NominalPlants, joint_plants, nominal
 from .requirements import Requirements, Weights, paper_weights, weights
 from .uncertainty import UncertaintyWeight, fit_weight, uncertainty_weight
@@ -335,7 +336,7 @@ def verify_robust(controller, robot: Robot | str, joint: int, req: Requirements,
 def design_inner_loop(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
                       requirements: Requirements | None = None, weights_kind: str = "derived",
                       cutoff: float = 500.0, backoff: float = 1.01,
-                      robust: bool = True) -> InnerLoopDesign:
+                      robust: bool = True, method: str = "auto") -> InnerLoopDesign:
     """Design and verify the inner force controller of one joint.
 
     Parameters
@@ -344,8 +345,13 @@ def design_inner_loop(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
     requirements : Table 3.1 (default) or the designer's
     weights_kind : ``"derived"`` (from the requirements) or ``"paper"`` (B.5-B.10 printed)
     cutoff : modes of the controller above this frequency [rad/s] are residualised
-    backoff : gamma back-off for the controller reconstruction (see :func:`hinf_lmi`)
+    backoff : gamma back-off for the controller reconstruction (see :func:`hinf.hinf_lmi`)
     robust : also verify the reduced controller over the cable-parameter box
+    method : H-infinity path, ``"auto"``, ``"lmi"`` or ``"riccati"`` (see
+        :func:`hinf.hinf_syn`); the result's ``synthesis.method`` says which produced it.
+        The generalised plant has the nominal plant's integrator (B.4) on the axis and not
+        reached by r, so the Riccati path works on it with a small input disturbance added
+        (:func:`hinf.hinf_riccati`); every level is verified on the plant itself.
 
     Raises
     ------
@@ -367,7 +373,7 @@ def design_inner_loop(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
     paper = weights_kind == "paper"
     w3, w3_note = (w.W_T, "W3 = B.8 as printed") if paper else third_weight(w, unc)
     gen, _ = generalised_plant(nom, w, unc, paper=paper)
-    syn = hinf_lmi(gen, nmeas=1, ncon=1, backoff=backoff)
+    syn = hinf_syn(gen, nmeas=1, ncon=1, backoff=backoff, method=method)
     full = syn.controller
     reduced, red_note = least_order(reduce_fast_modes(full, cutoff), plants.loop, req)
     int_note = "no integrator restored (printed weights)"
@@ -385,8 +391,9 @@ def design_inner_loop(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
     v_rob = verify_robust(reduced, robot, joint, req) if robust else None
     notes = (*w.notes, w3_note, f"reduction: fast modes above {cutoff:g} rad/s "
              f"residualised, then {red_note}; {int_note}",
-             f"gamma achieved {syn.gamma_achieved:.4g} (LMI level {syn.gamma_lmi:.4g}): "
-             f"{syn.status}")
+             f"gamma achieved {syn.gamma_achieved:.4g} by the {syn.method} path "
+             f"(LMI level {syn.gamma_lmi:.4g}, Riccati {syn.gamma_riccati:.4g}; "
+             f"{syn.status}): {syn.detail}")
     return InnerLoopDesign(joint=joint, plants=plants, nominal=nom, uncertainty=unc,
                            weights=w, W3=w3, synthesis=syn, full=full, reduced=reduced,
                            verification_full=v_full, verification_reduced=v_red,

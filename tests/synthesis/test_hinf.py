@@ -18,6 +18,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from cdhr_design.synthesis.hinf import (
+    STATUSES,
     HinfResult,
     SynthesisError,
     generalized_plant,
@@ -302,8 +303,11 @@ def test_to_json_round_trip():
     plant, ny, nu = _mixed_sensitivity("biproper")
     res = hinf_lmi(plant, ny, nu)
     data = json.loads(json.dumps(res.to_json()))
-    assert set(data) == {"A", "B", "C", "D", "gamma_achieved", "gamma_lmi", "stable", "time_s"}
+    assert set(data) == {"A", "B", "C", "D", "gamma_achieved", "gamma_lmi", "gamma_riccati",
+                         "method", "status", "detail", "stable", "time_s"}
     assert data["stable"] is True
+    assert data["method"] == "lmi" and data["status"] in STATUSES
+    assert data["gamma_riccati"] is None  # the LMI path alone
     k = control.ss(np.array(data["A"]), np.array(data["B"]), np.array(data["C"]),
                    np.array(data["D"]))
     g = _verified_norm(plant, k, ny, nu)
