@@ -111,7 +111,9 @@ _EPS_REL = 1e-9  # strictness margin of the LMIs, relative to the largest plant-
 _BETA_FACTOR = 2.0  # conditioning SDP: X, Y <= _BETA_FACTOR * (least feasible bound)
 _OK_STATUSES = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 #: Clarabel settings used by every SDP here, pinned rather than left to the version's
-#: defaults (those of Clarabel 0.9-0.11, where they agree).
+#: defaults: the defaults of Clarabel 0.9-0.11 where they agree; of the two that differ,
+#: ``reduced_tol_infeas_abs`` as in 0.11 (0.9: 5e-5) and the direct solver QDLDL (0.11:
+#: "auto").
 CLARABEL_SETTINGS = {
     "max_iter": 200,
     "tol_gap_abs": 1e-8,
@@ -139,6 +141,7 @@ CLARABEL_SETTINGS = {
     "presolve_enable": True,
     "chordal_decomposition_enable": True,
     "max_step_fraction": 0.99,
+    "direct_solve_method": "qdldl",
 }
 _INFEASIBLE_STATUSES = (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE)
 

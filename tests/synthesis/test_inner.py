@@ -3,6 +3,8 @@ verification on the real plant."""
 
 from __future__ import annotations
 
+import functools
+
 import control
 import numpy as np
 import pytest
@@ -22,9 +24,75 @@ def _close(gen, k):
     return control.ss(acl, bcl, ccl, d11 + d12 @ dk @ d21)
 
 
+@functools.cache
+def _paper_design(joint):
+    """Design on the printed weights B.5-B.10, shared by the tests of this module."""
+    return design_inner_loop("planar6_ansaldo", joint, weights_kind="paper", robust=False)
+
+
+def _riccati_reference(gen, delta=1e-3, rtol=1e-5):
+    """Riccati optimum of the generalised plant ``gen`` (one measurement, one control),
+    computed here independently of the library: python-control's ``hinfsyn`` needs the
+    jw-axis integrator of B.4 regularised (a disturbance ``delta`` at the plant input, as in
+    studies/ch3_inner_loop.py), and its own gamma iteration (SLICOT SB10AD) returns a
+    destabilising controller on this plant (J5: level 1.1007, closed-loop pole at +1.04
+    rad/s), so the level is bisected here on SB10AD's fixed-level sibling SB10FD, a level
+    counting only when python-control's lft closed loop is stable and its linfnorm is at
+    most the level. Returns the least verified norm on ``gen`` (an upper bound of the
+    optimum of ``gen``: every controller's norm on ``gen`` is at most that on the
+    regularised plant)."""
+    from slycot import sb10fd
+
+    a, b, c, d = (np.asarray(m, float) for m in (gen.A, gen.B, gen.C, gen.D))
+    reg = control.ss(a, np.hstack([b[:, :1], delta * b[:, 1:], b[:, 1:]]), c,
+                     np.hstack([d[:, :1], delta * d[:, 1:], d[:, 1:]]))
+    best = np.inf
+
+    def ok(g):
+        nonlocal best
+        try:
+            k = control.ss(*sb10fd(a.shape[0], 3, c.shape[0], 1, 1, g, reg.A, reg.B, reg.C,
+                                   reg.D)[:4])
+        except Exception:  # noqa: BLE001 - SB10FD: no admissible controller at g
+            return False
+        cl = reg.lft(k)
+        if np.max(np.linalg.eigvals(cl.A).real) >= 0 or control.linfnorm(cl)[0] > g:
+            return False
+        best = min(best, control.linfnorm(gen.lft(k))[0])
+        return True
+
+    lo, hi = 0.5, 4.0
+    assert ok(hi) and not ok(lo)
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return best
+
+
 @pytest.fixture(scope="module")
 def design():
-    return design_inner_loop("planar6_ansaldo", 5, weights_kind="paper")
+    return _paper_design(5)
+
+
+@pytest.mark.parametrize("joint", [5, 6])
+def test_printed_weights_reach_the_riccati_optimum_and_table_3_1(joint):
+    """Issue 13: with B.5-B.10 as printed, the synthesised level is within 1 % of the
+    Riccati optimum (measured 1.1020 vs 1.1034 (J5), 1.1224 vs 1.1194 (J6)) whatever the SDP
+    solver's version, and the reduced controller meets every Table 3.1 line on the real
+    plant; the result says which path produced it."""
+    from cdhr_design.synthesis.hinf import METHODS, STATUSES
+    from cdhr_design.synthesis.inner import generalised_plant
+
+    des = _paper_design(joint)
+    syn = des.synthesis
+    assert syn.method in METHODS and syn.status in STATUSES
+    gen, _ = generalised_plant(des.nominal, des.weights, None, paper=True)
+    ours = control.linfnorm(gen.lft(des.full))[0]
+    assert ours == pytest.approx(syn.gamma_achieved, rel=1e-6)
+    assert np.max(np.linalg.eigvals(gen.lft(des.full).A).real) < 0
+    assert ours == pytest.approx(_riccati_reference(gen), rel=0.01)
+    assert des.verification_reduced.passed, des.verification_reduced.table()
+    assert des.verification_full.passed, des.verification_full.table()
 
 
 def test_synthesised_loop_is_stable_on_the_real_plant(design):
@@ -80,21 +148,15 @@ def test_derived_design_meets_every_requirement_on_the_real_plant(derived):
 
 
 def test_derived_design_is_near_the_riccati_optimum(derived):
-    """The LMI level is within 2 % of python-control's Riccati hinfsyn, which needs the
-    plant's jw-axis integrator regularised (a small disturbance at the plant input,
-    delta = 1e-3) and is then evaluated on the unregularised generalised plant: the
-    optimum is at most that value. Measured 1.115 vs 1.108 (J5), 1.134 vs 1.127 (J6)."""
+    """The synthesised level is within 1 % of the Riccati optimum of the plant regularised
+    by a disturbance delta = 1e-3 at the plant input (:func:`_riccati_reference`), evaluated
+    on the unregularised generalised plant."""
     from cdhr_design.synthesis.inner import generalised_plant
 
     gen, _ = generalised_plant(derived.nominal, derived.weights, derived.uncertainty)
-    a, b, c, d = (np.asarray(m, float) for m in (gen.A, gen.B, gen.C, gen.D))
-    reg = control.ss(a, np.hstack([b[:, :1], 1e-3 * b[:, 1:], b[:, 1:]]), c,
-                     np.hstack([d[:, :1], 1e-3 * d[:, 1:], d[:, 1:]]))
-    k_ric, *_ = control.hinfsyn(reg, 1, 1)
-    ric = control.linfnorm(_close(gen, k_ric))[0]
     ours = control.linfnorm(_close(gen, derived.full))[0]
     assert ours == pytest.approx(derived.synthesis.gamma_achieved, rel=1e-3)
-    assert ours <= 1.02 * ric
+    assert ours == pytest.approx(_riccati_reference(gen), rel=0.01)
 
 
 def test_restore_integrator_changes_only_the_low_frequencies():
