@@ -3,11 +3,12 @@ linearised from the models.
 
 1. The paper's own controllers B.11/B.12 on our plant, each Table B.3 figure beside the
    published one (checks plant and verification against the published figures).
-2. The synthesised controllers (LMI H-infinity, derived weights, reduced), beside them.
-3. The H-infinity levels on B.5-B.10 as printed: the paper's controller, our LMI, and
-   python-control's Riccati hinfsyn on the integrator-regularised plant as the
-   independent reference.  The LMI does not reach the paper's level on the printed
-   weights (stated below and why); on the derived weights it is within 1 % of Riccati.
+2. The synthesised controllers (H-infinity, derived weights, reduced), beside them.
+3. The H-infinity levels on B.5-B.10 as printed: the paper's controller, ours (and the
+   path that produced it: the SDP alone stalls above the optimum on these weights, by an
+   amount that depends on Clarabel's version, so the certified Riccati path is taken),
+   the LMI alone, and python-control's Riccati hinfsyn on the integrator-regularised plant
+   as the independent reference (with whether its loop is stable: on J5 it is not).
 
 Run: python studies/ch3_inner_loop.py [OUT_DIR]  (figures: step responses with B.11/B.12
 as the reference line, and the frequency-domain performance)
@@ -68,8 +69,10 @@ def run() -> dict[int, dict[str, float]]:
 
 def hinf_levels(joint: int, paper_design, delta: float = 1e-3) -> dict[str, float]:
     """||T_zw||_inf on the generalised plant with B.5-B.10 as printed: the paper's
-    controller, our LMI design on the same weights, and Riccati hinfsyn (python-control /
-    SLICOT) on the plant regularised by a disturbance delta at the plant input."""
+    controller, our design on the same weights (and the LMI level alone), and Riccati
+    hinfsyn (python-control / SLICOT SB10AD) on the plant regularised by a disturbance
+    delta at the plant input (``linfnorm``; ``"hinfsyn loop stable"`` says whether that
+    controller stabilises: SB10AD's own gamma iteration does not check it strictly)."""
     import numpy as np
 
     from cdhr_design.synthesis.inner import generalised_plant
@@ -79,9 +82,13 @@ def hinf_levels(joint: int, paper_design, delta: float = 1e-3) -> dict[str, floa
     reg = control.ss(a, np.hstack([b[:, :1], delta * b[:, 1:], b[:, 1:]]), c,
                      np.hstack([d[:, :1], delta * d[:, 1:], d[:, 1:]]))
     k_ric, *_ = control.hinfsyn(reg, 1, 1)
+    cl_ric = gen.lft(k_ric)
+    syn = paper_design.synthesis
     return {"paper B.11/B.12": control.linfnorm(gen.lft(control.ss(PAPER_CONTROLLERS[joint])))[0],
-            "our LMI": paper_design.synthesis.gamma_achieved,
-            "Riccati (regularised)": control.linfnorm(gen.lft(k_ric))[0]}
+            f"ours ({syn.method})": syn.gamma_achieved,
+            "LMI level": syn.gamma_lmi,
+            "Riccati (regularised)": control.linfnorm(cl_ric)[0],
+            "hinfsyn loop stable": float(np.all(np.linalg.eigvals(cl_ric.A).real < 0))}
 
 
 def run_synthesis(out_dir=None) -> dict:
@@ -109,7 +116,8 @@ def run_synthesis(out_dir=None) -> dict:
         levels = hinf_levels(joint, pd)
         print("  H-infinity level on B.5-B.10 as printed: " + ", ".join(
             f"{k} {v:.4g}" for k, v in levels.items()))
-        print(f"  our LMI with the printed weights: requirements met "
+        print(f"  ours with the printed weights ({pd.synthesis.method} path, "
+              f"{pd.synthesis.status}): requirements met "
               f"{pd.verification_reduced.passed} "
               f"(t_s {pd.verification_reduced.checks[4].achieved:.3g} s, overshoot "
               f"{pd.verification_reduced.checks[5].achieved:.3g} %)")
@@ -123,17 +131,15 @@ def run_synthesis(out_dir=None) -> dict:
     lv = {j: res[j]["levels"] for j in res}
     import clarabel
 
-    print(f"Not reproduced: our LMI on the printed weights stops at gamma "
-          f"{lv[5]['our LMI']:.3g} / {lv[6]['our LMI']:.3g} where the paper's controller "
-          f"gives {lv[5]['paper B.11/B.12']:.3g} / {lv[6]['paper B.11/B.12']:.3g} and "
-          f"Riccati {lv[5]['Riccati (regularised)']:.3g} / "
-          f"{lv[6]['Riccati (regularised)']:.3g}. B.7's near-integrator (2.5e-5 rad/s) and "
-          "B.8's high-frequency gain 1000 (poles at 2e3 rad/s, optimal controller pole "
-          "running to -2e6 rad/s) make the SDP ill-conditioned beyond Clarabel's double "
-          "precision (bound-limited): the level it reaches depends on the solver's version "
-          f"(this run: Clarabel {clarabel.__version__}; measured 1.22 / 1.24 with the "
-          "version of 2026-12-14, 1.39 / 1.34 with 0.10.0, 1.34 / 4.67 with 0.11.1). "
-          "The derived weights avoid both.")
+    ours = {j: res[j]["paper_weights"].synthesis for j in res}
+    print(f"Printed weights: ours {ours[5].gamma_achieved:.4g} / {ours[6].gamma_achieved:.4g} "
+          f"({ours[5].method} / {ours[6].method} path) against the paper's controllers "
+          f"{lv[5]['paper B.11/B.12']:.4g} / {lv[6]['paper B.11/B.12']:.4g}. The SDP alone "
+          f"stops at {ours[5].gamma_lmi:.3g} / {ours[6].gamma_lmi:.3g} (this run: Clarabel "
+          f"{clarabel.__version__}; 1.20 / 1.20 with 0.11.1, 1.40 / 1.18 with 0.9.0): B.7's "
+          "near-integrator (2.5e-5 rad/s) and B.8's high-frequency gain 1000 make it "
+          "ill-conditioned beyond double precision (bound-limited), so the verified Riccati "
+          "level is taken; the result no longer depends on the SDP solver's version.")
     return res
 
 

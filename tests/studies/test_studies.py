@@ -74,19 +74,21 @@ def test_ch3_inner_loop_reproduces_table_b3(capsys):
 
 def test_ch3_inner_loop_synthesis_beside_the_paper(capsys):
     """The synthesised controllers meet Table 3.1 (full, reduced, parameter box); on the
-    printed weights the levels are ordered Riccati (regularised) <= paper's controller <=
-    our LMI (no controller beats the optimum).  How far the LMI falls short on these
-    ill-conditioned weights depends on Clarabel's version (1.22-4.7 measured); the study
-    prints it, the test does not pin it."""
+    printed weights our level is within 1 % of python-control's Riccati hinfsyn on the
+    regularised plant and not above the paper's controllers' (the SDP alone, whose level
+    depends on Clarabel's version, is printed, not pinned)."""
     study = _load("ch3_inner_loop")
     res = study.run_synthesis(None)
     for joint in (5, 6):
         d, lev = res[joint]["design"], res[joint]["levels"]
+        syn = res[joint]["paper_weights"].synthesis
         assert d.passed
         assert d.reduced.nstates <= 4
-        assert lev["Riccati (regularised)"] <= lev["paper B.11/B.12"] * 1.001
-        assert lev["paper B.11/B.12"] <= lev["our LMI"]
-    assert "Not reproduced" in capsys.readouterr().out
+        ours = lev[f"ours ({syn.method})"]
+        assert ours == pytest.approx(lev["Riccati (regularised)"], rel=0.01)
+        assert ours <= lev["paper B.11/B.12"]
+        assert res[joint]["paper_weights"].verification_reduced.passed
+    assert "Printed weights: ours" in capsys.readouterr().out
 
 
 def test_ch3_cascade_table_3_2_side_by_side(capsys):
