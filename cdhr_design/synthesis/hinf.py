@@ -1,4 +1,5 @@
-"""Full-order continuous-time output-feedback H-infinity synthesis by LMIs.
+"""Full-order continuous-time output-feedback H-infinity synthesis: LMIs, and Riccati where
+the plant allows it.
 
 The generalized plant ``P`` has inputs ``[w; u]`` and outputs ``[z; y]``::
 
@@ -13,6 +14,26 @@ inequalities and solved by cvxpy + Clarabel.  Unlike the Riccati (Glover-Doyle) 
 needs none of the regularity assumptions: ``D12``/``D21`` may be rank deficient, ``D11`` may be
 non-zero and the plant may have poles on (or very near) the imaginary axis, provided it is
 stabilisable from ``u`` and detectable from ``y``.
+
+Two paths, and which one is taken
+---------------------------------
+:func:`hinf_syn` (``method="auto"``) is the entry point.  The LMI path (:func:`hinf_lmi`,
+below) works on every stabilisable and detectable plant, but an interior-point SDP solver
+stops where its double-precision arithmetic runs out: on ill-conditioned problems (the
+inner-loop plant of chapter 3 with the printed weights B.5-B.10: a plant integrator, a
+weight pole at 2.5e-5 rad/s and weight poles at 2e3 rad/s) Clarabel ends ``AlmostSolved``
+with a zero step length, at a level that depends on its version (J5: 1.40 with Clarabel
+0.9.0, 1.20 with 0.11.1, against the optimum 1.10).  Where the plant meets the Glover-Doyle
+assumptions, :func:`hinf_riccati` gives a level that is certified rather than trusted: a
+bisection on SLICOT ``SB10FD``'s central controller in which a level counts only if the
+closed loop is stable and its norm, computed by SLICOT ``AB13DD``, does not exceed it.  A
+plant with an imaginary-axis mode that the disturbances do not reach (A4; the integrator
+of B.4) is regularised by a small input disturbance, which can only raise every
+controller's norm.  The LMI controller is kept when its verified norm is not above the
+Riccati one, else the Riccati controller; :attr:`HinfResult.method` says which, and
+:attr:`HinfResult.status` is one of the constants :data:`STATUSES`.  Singular plants
+(``D21 = 0`` in AC2, REA1, DIS2) have the LMI path only.  Every Clarabel setting that
+decides the answer is pinned (:data:`CLARABEL_SETTINGS`).
 
 Choice of LMI form
 ------------------
@@ -68,8 +89,7 @@ Numerical procedure (what the literature recommends for a usable controller)
    equations for ``A_K, B_K, C_K, D_K``; the controller realisation is balanced.
 5. *Verification*: the closed loop is formed from the original (unscaled) plant, its poles
    are checked to be in the open left half plane and ``||T_zw||_inf`` is computed
-   independently (python-control ``linfnorm``, i.e. SLICOT ``AB13DD``; the Hamiltonian
-   bisection of ``control.norm(..., method="scipy")`` if slycot is missing).  If the
+   independently (python-control ``linfnorm``, i.e. SLICOT ``AB13DD``).  If the
    controller does not stabilise or misses the level, the re-solve is repeated with larger
    backoffs (1.02, 1.05, 1.2) and at the levels found with smaller bounds before a
    :class:`SynthesisError` is raised.
