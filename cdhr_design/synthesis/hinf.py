@@ -621,6 +621,11 @@ def hinf_riccati(
     ``regularisation`` is tried and the controller with the least verified norm on the
     plant as given is kept.
 
+    The controller is the central one within ``rtol`` of the optimum, with no backoff: it
+    is faster than the LMI controller computed at ``backoff * gamma_opt`` (COMPleib AC4:
+    fastest pole 4.7e4 rad/s against 435 rad/s, level 0.55733 against 0.56018; HE5: 2.2e3
+    against 113 rad/s); a design that is reduced afterwards (the inner loop) does not mind.
+
     Parameters
     ----------
     plant : control.StateSpace
