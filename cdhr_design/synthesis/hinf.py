@@ -29,8 +29,9 @@ bisection on SLICOT ``SB10FD``'s central controller in which a level counts only
 closed loop is stable and its norm, computed by SLICOT ``AB13DD``, does not exceed it.  A
 plant with an imaginary-axis mode that the disturbances do not reach (A4; the integrator
 of B.4) is regularised by a small input disturbance, which can only raise every
-controller's norm.  The LMI controller is kept when its verified norm is not above the
-Riccati one, else the Riccati controller; :attr:`HinfResult.method` says which, and
+controller's norm.  The LMI controller is kept when its verified norm is below the
+Riccati one or within 1 % of it (``lmi_tolerance``; the LMI controller is better
+conditioned), else the Riccati controller; :attr:`HinfResult.method` says which, and
 :attr:`HinfResult.status` is one of the constants :data:`STATUSES`.  Singular plants
 (``D21 = 0`` in AC2, REA1, DIS2) have the LMI path only.  Every Clarabel setting that
 decides the answer is pinned (:data:`CLARABEL_SETTINGS`).
@@ -700,14 +701,19 @@ def hinf_syn(
     solver: str = "CLARABEL",
     rtol: float = 1e-4,
     regularisation: tuple[float, ...] = (1e-1, 1e-2, 1e-3),
+    lmi_tolerance: float = 0.01,
     verbose: bool = False,
 ) -> HinfResult:
     """Full-order H-infinity synthesis by the LMI path, the Riccati path, or both.
 
     ``method="auto"`` runs :func:`hinf_riccati` where the plant is regular (possibly after
     its input-disturbance regularisation) and :func:`hinf_lmi` in every case; the LMI
-    controller is taken only when its verified closed-loop norm is not above the Riccati
-    one, else the Riccati controller (``method`` of the result says which).  An SDP
+    controller is taken only when its verified closed-loop norm is within ``lmi_tolerance``
+    of (or below) the Riccati one, else the Riccati controller (``method`` of the result
+    says which).  The tolerance prefers the LMI controller, computed at the backed-off
+    level with bounded Lyapunov variables, where it costs little: the Riccati central
+    controller near the optimum is much faster (COMPleib AC4: 4.7e4 against 435 rad/s for
+    a level 0.5 % lower).  An SDP
     solver that stalls above the optimum on an ill-conditioned problem (the inner-loop
     plant of chapter 3: 1.22 against 1.10 with Clarabel 0.11) therefore cannot change the
     result, which is then set by SLICOT alone.  Singular plants (``D21 = 0``, rank-deficient
@@ -725,6 +731,9 @@ def hinf_syn(
         Of :func:`hinf_lmi`.
     rtol, regularisation
         Of :func:`hinf_riccati`.
+    lmi_tolerance : float, optional
+        Relative excess of the LMI's verified level over the Riccati one up to which the
+        LMI controller is kept, -.
     verbose : bool, optional
         Print the progress.
 
@@ -749,6 +758,8 @@ def hinf_syn(
     """
     if method not in ("auto", *METHODS):
         raise SynthesisError(f"method must be 'auto', 'lmi' or 'riccati', got {method!r}")
+    if not (np.isfinite(lmi_tolerance) and lmi_tolerance >= 0):
+        raise SynthesisError(f"lmi_tolerance must be a finite number >= 0, got {lmi_tolerance}")
     lmi_kw = {"backoff": backoff, "bound": bound, "solver": solver, "verbose": verbose}
     if method == "lmi":
         return hinf_lmi(plant, nmeas, ncon, **lmi_kw)
@@ -774,15 +785,16 @@ def hinf_syn(
     if ric is None:
         return replace(lmi, time_s=time.perf_counter() - t_start, detail=f"{lmi.detail}; {why}")
     g_ric = ric.gamma_achieved
-    if lmi.gamma_achieved <= g_ric:
+    if lmi.gamma_achieved <= (1.0 + lmi_tolerance) * g_ric:
         return replace(lmi, gamma_riccati=g_ric, time_s=time.perf_counter() - t_start,
-                       detail=(f"LMI closed-loop level {lmi.gamma_achieved:.7g} not above the "
-                               f"Riccati one {g_ric:.7g}: LMI controller. LMI: {lmi.detail}; "
-                               f"{ric.detail}"))
+                       detail=(f"LMI closed-loop level {lmi.gamma_achieved:.7g} within "
+                               f"{lmi_tolerance:.3g} of the Riccati one {g_ric:.7g}: LMI "
+                               f"controller. LMI: {lmi.detail}; {ric.detail}"))
     return replace(ric, gamma_lmi=lmi.gamma_lmi, time_s=time.perf_counter() - t_start,
-                   detail=(f"Riccati closed-loop level {g_ric:.7g} below the LMI one "
-                           f"{lmi.gamma_achieved:.7g} ({lmi.status}): Riccati controller. "
-                           f"{ric.detail}; LMI: {lmi.detail}"))
+                   detail=(f"LMI closed-loop level {lmi.gamma_achieved:.7g} ({lmi.status}) "
+                           f"more than {lmi_tolerance:.3g} above the Riccati one "
+                           f"{g_ric:.7g}: Riccati controller. {ric.detail}; LMI: "
+                           f"{lmi.detail}"))
 
 
 def _optimal_levels(scaled: _Scaled, dims, bound: float, solver: str, verbose: bool):

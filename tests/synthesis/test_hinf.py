@@ -222,9 +222,9 @@ def test_compleib_reference_levels(name):
     regular = ref["rank_D21"] == ref["ny"] and ref["rank_D12"] == ref["nu"]
     assert (riccati_assumptions(plant, ref["ny"], ref["nu"]) == ()) == regular
     assert np.isfinite(res.gamma_riccati) == regular
-    if regular:
-        assert res.gamma_achieved <= res.gamma_riccati * (1 + 1e-12)
-        assert res.method == ("lmi" if res.gamma_achieved < res.gamma_riccati else "riccati")
+    if regular:  # the LMI controller within 1 % of the Riccati level, else the Riccati one
+        assert res.gamma_achieved <= res.gamma_riccati * 1.01
+        assert res.method == "lmi" or res.gamma_achieved == res.gamma_riccati
     else:
         assert res.method == "lmi"
 
