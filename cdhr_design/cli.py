@@ -197,7 +197,7 @@ def _cmd_synth(args) -> int:
     from .synthesis import export
 
     if args.what == "hinf":
-        from .synthesis.hinf import generalized_plant, hinf_lmi
+        from .synthesis.hinf import generalized_plant, hinf_syn
 
         if not args.plant:
             raise ParameterError("synth hinf: give the generalised plant PLANT.npz")
@@ -219,8 +219,9 @@ def _cmd_synth(args) -> int:
         plant = generalized_plant(get("A"), get("B1"), get("B2", "B"), get("C1"),
                                   get("C2", "C"), get("D11"), get("D12"), get("D21"),
                                   get("D22", required=False))
-        res = hinf_lmi(plant, nmeas=args.nmeas, ncon=args.ncon)
-        print(f"gamma achieved {res.gamma_achieved:.6g} (LMI {res.gamma_lmi:.6g}), "
+        res = hinf_syn(plant, nmeas=args.nmeas, ncon=args.ncon, method=args.path)
+        print(f"gamma achieved {res.gamma_achieved:.6g} by the {res.method} path (LMI "
+              f"{res.gamma_lmi:.6g}, Riccati {res.gamma_riccati:.6g}; {res.status}), "
               f"closed loop {'stable' if res.stable else 'UNSTABLE'}, {res.time_s:.2f} s")
         if args.out:
             export.write_json(args.out, res.to_json())
@@ -643,6 +644,9 @@ def build_parser() -> argparse.ArgumentParser:
     py.add_argument("--out", help="controller JSON")
     py.add_argument("--c-header", help="C header with the discrete controller")
     py.add_argument("--plot", help="directory for the figures")
+    py.add_argument("--path", choices=["auto", "lmi", "riccati"], default="auto",
+                    help="synth hinf: LMI, certified Riccati, or both and the better "
+                         "verified (default)")
     py.add_argument("--nmeas", type=int, default=1)
     py.add_argument("--ncon", type=int, default=1)
     py.set_defaults(func=_cmd_synth)

@@ -33,8 +33,10 @@ def test_synth_hinf_writes_a_controller_anyone_can_check(tmp_path, capsys):
     cl = gen.lft(k)                             # u = K y, python-control's convention
     assert np.all(cl.poles().real < 0) and doc["stable"]
     assert control.linfnorm(cl)[0] == pytest.approx(doc["gamma_achieved"], rel=1e-4)
-    assert doc["gamma_achieved"] >= doc["gamma_lmi"] * (1 - 1e-6)
-    assert "gamma achieved" in capsys.readouterr().out
+    assert doc["method"] in ("lmi", "riccati") and doc["status"]
+    if doc["method"] == "lmi":              # the backed-off LMI controller: not below the SDP
+        assert doc["gamma_achieved"] >= doc["gamma_lmi"] * (1 - 1e-6)
+    assert f"by the {doc['method']} path" in capsys.readouterr().out
 
 
 def test_synth_hinf_unstabilisable_plant_says_which_mode(tmp_path, capsys):
