@@ -317,7 +317,8 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
 
     rig = load_robot("two_link_rig")
     done = {d.joint: d for d in inner}
-    design = synthesised_design(rig, designs=done)
+    path = "riccati" if fast else "auto"
+    design = synthesised_design(rig, designs=done, synthesis=path)
     traj = JointTrajectory.table_3_2()
     if fast:
         traj = JointTrajectory(np.zeros(2), np.full(2, 0.05), 0.02, 0.01, hold=0.5, rest=1.5,
@@ -332,7 +333,7 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
                         samples, seed=0, executor="serial" if fast else "local")
     six = design6 = None
     if robot.n_joints == 6:
-        design6 = synthesised_design(robot, designs=done)
+        design6 = synthesised_design(robot, designs=done, synthesis=path)
         q0 = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
         move = JointTrajectory(q0, q0 + 0.1, 0.01, 0.005, hold=0.5, rest=4.0,
                                settle_window=1.0)
@@ -349,12 +350,14 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
 def inner_loop_designs(robot: Robot, fast: bool = False) -> tuple[object, ...]:
     """Inner force-loop designs (derived weights) for joints 5 and 6 when the robot has
     them and the screw-nut actuators of chapter 3 (the default prototype); ``fast``:
-    verified on the nominal plant only (not over the Table A.2 box)."""
+    the certified Riccati path only (not also the LMI of ``hinf_syn``) and verified on
+    the nominal plant only (not over the Table A.2 box)."""
     if robot.n_joints < 6 or robot.actuator_friction != "screw_nut":
         return ()
     from ..synthesis.inner import design_inner_loop
 
-    return tuple(design_inner_loop(robot, j, robust=not fast) for j in (5, 6))
+    return tuple(design_inner_loop(robot, j, robust=not fast,
+                                   method="riccati" if fast else "auto") for j in (5, 6))
 
 
 def pulley_designs(robot: Robot, fast: bool = False) -> tuple[tuple[str, object], ...]:

@@ -81,40 +81,7 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = new_directory(out.parent, ".report-")       # 0o777 & ~umask, not mkdtemp's 0700
     try:
-        plot_step_response(data.step, tmp / "step_response.png")
-        plot_modes(data.modes, tmp / "modes.png")
-        plot_energy_audit(data.step.audit, tmp / "energy_audit.png")
-        for run in data.identification:
-            run.fit.plot(tmp / f"identification_{run.fit.kind}.png")
-        if data.pulleys:
-            from ..plotting.pulley import plot_constraints, plot_profiles, plot_torque
-
-            for k, (_title, rep) in enumerate(data.pulleys):
-                plot_profiles(rep, tmp / f"pulley_{k}_profiles.png")
-                plot_torque(rep, tmp / f"pulley_{k}_torque.png")
-                plot_constraints(rep, tmp / f"pulley_{k}_constraints.png")
-        if data.inner_loops:
-            from ..plotting.synthesis import plot_inner_loop
-
-            for d in data.inner_loops:
-                plot_inner_loop(d, tmp)
-        if data.validation:
-            data.validation["nominal"].plot(tmp / "validation_rig.png")
-            data.validation["with_pulley"].plot(tmp / "validation_rig_pulley.png")
-            data.validation["closed_loop_robustness"].plot(tmp / "robustness_closed_loop.png")
-            if data.validation.get("six_joint") is not None:
-                data.validation["six_joint"].plot(tmp / "validation_six_joint.png")
-        if data.trajectory:
-            import matplotlib.pyplot as plt
-
-            for kind in ("scenario", "strip"):
-                data.trajectory["plan"].plot(kind, tmp / f"plan_{kind}.png")
-            data.trajectory["comparison"].plot(path=tmp / "elasticity.png")
-            closed = data.trajectory.get("closed_loop")
-            if closed is not None and closed.gain_margin is not None:
-                closed.gain_margin.plot(tmp / "closed_loop_gain_margin.png",
-                                        title="six-joint cascade linearised along the plan")
-            plt.close("all")
+        _draw(_figure_jobs(data, tmp))
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
         if out.exists():
@@ -124,6 +91,83 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out / "index.html"
+
+
+def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
+    """The report's figures as (relative cost, function drawing it into ``tmp``)."""
+    jobs = [(1, lambda: plot_step_response(data.step, tmp / "step_response.png")),
+            (1, lambda: plot_modes(data.modes, tmp / "modes.png")),
+            (1, lambda: plot_energy_audit(data.step.audit, tmp / "energy_audit.png"))]
+    for run in data.identification:
+        jobs.append((1, lambda run=run: run.fit.plot(tmp / f"identification_{run.fit.kind}.png")))
+    if data.pulleys:
+        from ..plotting.pulley import plot_constraints, plot_profiles, plot_torque
+
+        for k, (_title, rep) in enumerate(data.pulleys):
+            for name, fn in (("profiles", plot_profiles), ("torque", plot_torque),
+                             ("constraints", plot_constraints)):
+                jobs.append((1.5, lambda rep=rep, fn=fn, f=f"pulley_{k}_{name}.png":
+                             fn(rep, tmp / f)))
+    if data.inner_loops:
+        from ..plotting.synthesis import plot_inner_loop
+
+        for d in data.inner_loops:
+            jobs.append((2, lambda d=d: plot_inner_loop(d, tmp)))
+    if data.validation:
+        v = data.validation
+        jobs += [(5, lambda: v["nominal"].plot(tmp / "validation_rig.png")),
+                 (5, lambda: v["with_pulley"].plot(tmp / "validation_rig_pulley.png")),
+                 (18, lambda: v["closed_loop_robustness"].plot(
+                     tmp / "robustness_closed_loop.png"))]
+        if v.get("six_joint") is not None:
+            jobs.append((5, lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
+    if data.trajectory:
+        t = data.trajectory
+        for kind in ("scenario", "strip"):
+            jobs.append((3, lambda kind=kind: t["plan"].plot(kind, tmp / f"plan_{kind}.png")))
+        jobs.append((3, lambda: t["comparison"].plot(path=tmp / "elasticity.png")))
+        closed = t.get("closed_loop")
+        if closed is not None and closed.gain_margin is not None:
+            jobs.append((1, lambda: closed.gain_margin.plot(
+                tmp / "closed_loop_gain_margin.png",
+                title="six-joint cascade linearised along the plan")))
+    return jobs
+
+
+def _draw_all(jobs) -> None:
+    import matplotlib.pyplot as plt
+
+    for _cost, job in jobs:
+        job()
+        plt.close("all")
+
+
+def _draw(jobs: list[tuple[float, object]]) -> None:
+    """Draw the figures, half of the work in a forked process when two cores or more are
+    available (the child inherits the results in memory: nothing is pickled) and the
+    platform forks; a figure that fails in the child fails the report."""
+    import multiprocessing as mp
+
+    from .compute import _cores
+
+    if _cores() < 2 or "fork" not in mp.get_all_start_methods() or len(jobs) < 4:
+        _draw_all(jobs)
+        return
+    mine, theirs, load = [], [], [0.0, 0.0]
+    for job in sorted(jobs, key=lambda j: -j[0]):          # greedy balance by cost
+        side = 0 if load[0] <= load[1] else 1
+        (mine if side == 0 else theirs).append(job)
+        load[side] += job[0]
+    child = mp.get_context("fork").Process(target=_draw_all, args=(theirs,),
+                                           name="cdhr-report-figures")
+    child.start()
+    try:
+        _draw_all(mine)
+    finally:
+        child.join()
+    if child.exitcode != 0:
+        raise RuntimeError(f"drawing the report's figures failed in the worker process "
+                           f"(exit code {child.exitcode}; its traceback is above)")
 
 
 def _table(header, rows) -> str:
@@ -339,9 +383,9 @@ def _fast_note(data: ReportData) -> str:
         return ""
     return ("<p><b>Quick form</b> (<code>cdhr report --fast</code>): shorter simulations, "
             "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
-            "verified on the nominal plant only, 0.05 rad validation moves, N = 10 for the "
-            "optimal plan and no closed-loop replay of it. Run <code>cdhr report</code> for "
-            "the full report.</p>")
+            "by the Riccati path alone and verified on the nominal plant only, 0.05 rad "
+            "validation moves, N = 10 for the optimal plan and no closed-loop replay of it. "
+            "Run <code>cdhr report</code> for the full report.</p>")
 
 
 def _trajectory_html(data: ReportData) -> str:

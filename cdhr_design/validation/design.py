@@ -150,9 +150,12 @@ B13 = (225.0, 21.21)
 
 def synthesised_design(robot: Robot | str = "two_link_rig", *, rate: float = 200.0,
                        method: str = "tustin", kp: float = B13[0], kd: float = B13[1],
-                       designs: dict | None = None, **kw) -> CascadeDesign:
-    """Design every joint's inner loop by LMI synthesis (derived weights, reduced and
-    discretised) and use the B.13 outer gains; ``designs`` (joint number ->
+                       designs: dict | None = None, synthesis: str = "auto",
+                       **kw) -> CascadeDesign:
+    """Design every joint's inner loop by H-infinity synthesis (derived weights, reduced
+    and discretised; ``synthesis`` is the path of
+    :func:`~cdhr_design.synthesis.hinf.hinf_syn`: "auto", "lmi" or "riccati") and use the
+    B.13 outer gains; ``designs`` (joint number ->
     :class:`~cdhr_design.synthesis.inner.InnerLoopDesign`) are reused instead of
     synthesised again; other keyword arguments go to :class:`CascadeDesign`."""
     from ..synthesis.export import discretise
@@ -161,7 +164,8 @@ def synthesised_design(robot: Robot | str = "two_link_rig", *, rate: float = 200
     robot = load_robot(robot) if isinstance(robot, str) else robot
     inner = []
     for j in joint_numbers(robot):
-        d = (designs or {}).get(j) or design_inner_loop(robot, j, robust=False)
+        d = (designs or {}).get(j) or design_inner_loop(robot, j, robust=False,
+                                                           method=synthesis)
         inner.append(InnerController.from_statespace(
             j, discretise(d.reduced, rate, method=method), source=f"synthesised J{j}"))
     return CascadeDesign(robot=robot, inner=tuple(inner),
