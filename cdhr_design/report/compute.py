@@ -262,15 +262,16 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
     path; if that finds the design unstable there, the replay again with the inner gains
     scaled into the range stable along the path (0.8 x its upper end), and Table 3.1
     checked for the scaled loops of the joints designed in ``inner`` (InnerLoopDesigns).
-    ``fast``: N = 10 intervals and no closed-loop replay (the six-joint replay is the
-    report's longest computation)."""
+    ``fast``: the first 5 s of the plan, N = 10 intervals and no closed-loop replay (the
+    six-joint replay is the report's longest computation)."""
 
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
     from ..trajectory.closed_loop import closed_loop_replay
 
     sc = load_scenario("manhole_inspection")
     plan = plan_kinematic(sc, robot, dt=0.02)
-    comparison = elasticity_comparison(sc, plan=plan, intervals=10 if fast else 40)
+    comparison = elasticity_comparison(sc, plan=plan, intervals=10 if fast else 40,
+                                       window=(0.0, 5.0) if fast else None)
     closed = scaled = None
     if design is not None and not fast:
         cc = have_compiler()

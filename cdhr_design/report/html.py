@@ -384,7 +384,8 @@ def _fast_note(data: ReportData) -> str:
     return ("<p><b>Quick form</b> (<code>cdhr report --fast</code>): shorter simulations, "
             "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
             "by the Riccati path alone and verified on the nominal plant only, 0.05 rad "
-            "validation moves, N = 10 for the optimal plan and no closed-loop replay of it. "
+            "validation moves, the first 5 s of the plan with N = 10 for the optimal plan and "
+            "no closed-loop replay of it. "
             "Run <code>cdhr report</code> for the full report.</p>")
 
 
