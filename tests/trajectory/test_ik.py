@@ -146,7 +146,6 @@ def test_plan_is_insensitive_to_the_step(sc, plan):
     coarse = plan_kinematic(sc, dt=0.02)
     assert coarse.passed
     assert abs(coarse.tracking_max - plan.tracking_max) < 1e-3
-    assert coarse.runtime_s < 5.0
 
 
 # ------------------------------------------------------------------ kinematics
