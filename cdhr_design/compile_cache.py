@@ -21,13 +21,15 @@ import shlex
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 
 __all__ = ["CacheInfo", "CompileError", "cache_dir", "cache_info", "clear_cache",
-           "compiled", "have_compiler"]
+           "compiled", "have_compiler", "scratch_directory"]
 
 _SUFFIX = ".so"
 _MARKER = "CACHEDIR.TAG"  # the cache-directory tag of bford.info/cachedir, also our marker
@@ -125,6 +127,25 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
             os.chmod(out, 0o644)
             os.replace(out, lib)
     return ca.external(name, str(lib))
+
+
+@contextmanager
+def scratch_directory() -> Iterator[Path]:
+    """Run the body in a temporary working directory inside the cache, removed after.
+
+    For CasADi's own JIT (``{"jit": True, "compiler": "shell"}``, which the integrator
+    plugins need and :func:`compiled` cannot serve), whose ``jit_tmp*.c`` sources land in
+    the current directory: the library is loaded before the directory goes.  Changes the
+    process's working directory meanwhile (not for use from several threads).
+    """
+    root = _ensure_dir()
+    old = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix=".build-", dir=root) as tmp:
+        os.chdir(tmp)
+        try:
+            yield Path(tmp)
+        finally:
+            os.chdir(old)
 
 
 def cache_info() -> CacheInfo:

@@ -70,3 +70,18 @@ def test_cache_command(cache, capsys) -> None:
     assert main(["cache", "clear"]) == 0
     assert "removed 1 compiled function " in capsys.readouterr().out
     assert cc.cache_info().entries == 0
+
+
+def test_casadi_jit_of_an_integrator_leaves_nothing_in_the_working_directory(cache) -> None:
+    """simulate(compile_c=True) uses CasADi's own JIT (CVODES cannot be code-generated):
+    its jit_tmp*.c sources go to a scratch directory, not the user's."""
+    from cdhr_design.models import robots
+    from cdhr_design.simulation import simulate
+
+    sys_ = robots.build("two_link_rig", cable="spring", actuator="dc_motor_reduced",
+                        friction=False)
+    res_c = simulate(sys_, 0.02, inputs=lambda t: [1.0, 0.0], compile_c=True)
+    res = simulate(sys_, 0.02, inputs=lambda t: [1.0, 0.0])
+    np.testing.assert_allclose(res_c.x[-1], res.x[-1], rtol=1e-6, atol=1e-9)
+    assert list((cache / "work").iterdir()) == []
+    assert not list((cache / "cache").glob(".build-*"))

@@ -302,9 +302,18 @@ def _integrator(system: System, dt: float, method: str, rtol: float, atol: float
            "quad": ca.vertcat(system.supplied, system.dissipation)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 50000}
     if compile_c:
-        opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O2"]})
+        # the sources and objects go to a scratch directory removed after loading
+        # (scratch_directory below), so CasADi must not try to remove them later
+        opts.update(jit=True, compiler="shell", jit_cleanup=False,
+                    jit_options={"flags": ["-O2"], "cleanup": False})
     tout = dt * np.arange(1, steps + 1) if steps > 1 else dt
-    fun = ca.integrator("F", method, dae, 0.0, tout, opts)
+    if compile_c:
+        from ..compile_cache import scratch_directory
+
+        with scratch_directory():           # CasADi's JIT writes its sources to the cwd
+            fun = ca.integrator("F", method, dae, 0.0, tout, opts)
+    else:
+        fun = ca.integrator("F", method, dae, 0.0, tout, opts)
     if len(_CACHE) > 256:
         _CACHE.clear()
     _CACHE[key] = (system, fun)
