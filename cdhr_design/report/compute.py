@@ -305,11 +305,9 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
     (``verify_robust``: the 17 vertex and centre plants).  ``fast``: a 0.05 rad move
     instead of Table 3.2's, the sweep in this process and not compiled.
 
-    Every run is compiled (when a C compiler is there; not in the quick form): the
-    nominal run's model is the sweep's, with the cable material symbolic, so the pool's
-    workers load the library it leaves in the compile cache instead of each compiling it;
-    the six-joint run's is the one the trajectory section's replay of the same design
-    needs; a second report finds them all in the cache."""
+    The nominal run is compiled too (when the sweep is): its model is the sweep's, with
+    the cable material symbolic, so the pool's workers load the library it leaves in the
+    compile cache instead of each compiling it."""
     from functools import partial
 
     from ..pulley import design_for_robot
@@ -330,8 +328,7 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
     nominal = validate(design, traj, compile_c=cc)
     pair = design_for_robot(rig, 1, [0.0, 0.0], theta_range=(-0.2, 0.8))
     ver = pair["refined"].verification
-    with_pulley = validate(design.with_(pulleys={5: (ver.theta, ver.net)}), traj,
-                           compile_c=cc)
+    with_pulley = validate(design.with_(pulleys={5: (ver.theta, ver.net)}), traj)
     closed = robustness(rig, partial(validation_sample, design=design, trajectory=traj,
                                      compile_c=cc),
                         samples, seed=0, executor="serial" if fast else "local")
@@ -344,7 +341,7 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
         if fast:
             move = JointTrajectory(q0, q0 + 0.02, 0.01, 0.005, hold=0.5, rest=1.0,
                                    settle_window=0.5)
-        six = validate(design6, move, compile_c=cc)     # the replay reuses the library
+        six = validate(design6, move)
     return {"design": design, "nominal": nominal, "with_pulley": with_pulley,
             "pulley_error_Nm": pair["refined"].max_abs_error,
             "closed_loop_robustness": closed, "six_joint_design": design6,
