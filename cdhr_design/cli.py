@@ -102,10 +102,15 @@ def _format(obj) -> str:
 def _cmd_report(args) -> int:
     import numpy as np
 
-    from .params import load_robot
+    from .params import ParameterError, load_robot
     from .report import build_report, write_report
+    from .report.html import ReportTargetError, check_target
 
     robot = load_robot(args.robot)
+    try:
+        check_target(args.out)                 # before minutes of work, not after
+    except ReportTargetError as err:
+        raise ParameterError(str(err)) from None
     print(f"cdhr report: {robot.name} ({robot.n_joints} joints) -> {args.out}/index.html",
           flush=True)
     data = build_report(robot, fast=args.fast, progress=lambda name, sec: print(

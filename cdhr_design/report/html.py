@@ -72,19 +72,53 @@ def summary(data: ReportData) -> dict:
     }
 
 
+#: written into every report directory: only a directory carrying it is ever replaced
+MARKER = ".cdhr-report"
+
+
+class ReportTargetError(ValueError):
+    """The output directory of a report exists and is not one a report wrote."""
+
+
+def check_target(out_dir: str | Path) -> Path:
+    """``out_dir`` as a Path if a report may be written there: absent, an empty
+    directory, or a directory an earlier report wrote (it carries :data:`MARKER`).
+
+    Raises
+    ------
+    ReportTargetError
+        Naming the path, for a file or any other non-empty directory: a report never
+        deletes what it did not write.
+    """
+    out = Path(out_dir)
+    if not out.exists():
+        return out
+    if not out.is_dir():
+        raise ReportTargetError(f"{out}: exists and is not a directory; the report needs "
+                                "a directory (choose another --out)")
+    if (out / MARKER).is_file() or not any(out.iterdir()):
+        return out
+    raise ReportTargetError(f"{out}: not empty and not written by cdhr report (no {MARKER} "
+                            "in it); refusing to replace it: choose another --out")
+
+
 def write_report(data: ReportData, out_dir: str | Path) -> Path:
-    """Write the report into ``out_dir`` (created; replaced only when complete).
+    """Write the report into ``out_dir`` (created; replaced only when complete, and only
+    if :func:`check_target` allows it).
 
     Returns the path of ``index.html``.
     """
-    out = Path(out_dir)
+    out = check_target(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = new_directory(out.parent, ".report-")       # 0o777 & ~umask, not mkdtemp's 0700
     try:
         _draw(_figure_jobs(data, tmp))
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
+        (tmp / MARKER).write_text("written by cdhr report; this directory is replaced by "
+                                  "the next report written here\n")
         if out.exists():
+            check_target(out)                          # still ours (or empty)
             shutil.rmtree(out)
         tmp.rename(out)
     except BaseException:

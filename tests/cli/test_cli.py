@@ -66,7 +66,7 @@ def test_report_fast_writes_everything(tmp_path, capsys, robot, n_modes):
     os.umask(mask)
     assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~mask        # not mkdtemp's 0700
     for f in ("index.html", "summary.json", "step_response.png", "modes.png",
-              "energy_audit.png"):
+              "energy_audit.png", ".cdhr-report"):
         assert (out / f).stat().st_size > 0
         assert stat.S_IMODE((out / f).stat().st_mode) == 0o666 & ~mask
     summary = json.loads((out / "summary.json").read_text())
