@@ -6,7 +6,6 @@ Everything here returns data; :mod:`cdhr_design.report.html` writes the files an
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
 
@@ -14,6 +13,7 @@ import control
 import numpy as np
 
 from ..compile_cache import have_compiler
+from ..cores import available_cores
 from ..models import robots
 from ..models.system import System
 from ..params import Robot, load_robot
@@ -105,14 +105,6 @@ def rest_state(system: System, q_guess) -> np.ndarray:
     return system.equilibrium(x0, None, free=free)
 
 
-def _cores() -> int:
-    """CPU cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:                      # not on Linux
-        return os.cpu_count() or 1
-
-
 def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     """The sections that depend on nothing else of the report: name -> (function,
     arguments).  Their results are plain data (picklable), so they can run in another
@@ -162,7 +154,7 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     side = _side_sections(robot, fast)
     results: dict[str, object] = {}
     if workers is None:
-        workers = 1 if _cores() >= 2 else 0
+        workers = 1 if available_cores() >= 2 else 0
     pool = futures = None
     if workers > 0:
         import multiprocessing as mp

@@ -182,9 +182,9 @@ def _draw(jobs: list[tuple[float, object]]) -> None:
     platform forks; a figure that fails in the child fails the report."""
     import multiprocessing as mp
 
-    from .compute import _cores
+    from ..cores import available_cores
 
-    if _cores() < 2 or "fork" not in mp.get_all_start_methods() or len(jobs) < 4:
+    if available_cores() < 2 or "fork" not in mp.get_all_start_methods() or len(jobs) < 4:
         _draw_all(jobs)
         return
     mine, theirs, load = [], [], [0.0, 0.0]

@@ -76,6 +76,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..cores import available_cores
 from ..fileio import atomic_write_text
 from ..models import robots
 from ..models.routing import jacobian_for
@@ -114,16 +115,6 @@ MS_INTEGRATORS: tuple[str, ...] = ("radau", "rk4")
 #: MUMPS fill-reducing ordering IPOPT uses (0: AMD; measured on the manhole task, N = 100:
 #: collocation 6.7 s against 8.6 s with MUMPS's automatic choice)
 MUMPS_ORDERING = 0
-
-
-def _default_threads() -> int:
-    """The cores this process may use."""
-    import os
-
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:   # not on Linux
-        return max(1, os.cpu_count() or 1)
 
 
 class OcpError(RuntimeError):
@@ -1274,7 +1265,7 @@ def plan_optimal(reference, *, plan=None, window: tuple[float, float] | None = N
     if warm_start not in ("simulate", "inverse-dynamics"):
         raise ValueError(f"warm_start must be 'simulate' or 'inverse-dynamics', got "
                          f"{warm_start!r}")
-    threads = _default_threads() if threads is None else int(threads)
+    threads = available_cores() if threads is None else int(threads)
     if threads < 1:
         raise ValueError(f"threads must be at least 1, got {threads}")
     if intervals < 1 or degree < 1 or substeps < 1:

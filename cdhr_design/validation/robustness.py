@@ -90,6 +90,7 @@ from typing import Any
 
 import numpy as np
 
+from ..cores import available_cores
 from ..params import Robot, load_robot
 from ..params.schema import numeric_fields
 
@@ -502,7 +503,7 @@ def _progress_callable(progress) -> Callable[[int, int, float], None]:
 
 def _check_workers(workers) -> int:
     if workers is None:
-        return os.cpu_count() or 1
+        return available_cores()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers <= 0:
         raise ValueError(f"workers: expected a positive integer, got {workers!r}")
     return workers
@@ -524,7 +525,7 @@ def run_sweep(fn: Callable[[Any], dict], samples: Sequence, *, executor: str = "
     executor : ``"serial"`` (this process), ``"local"`` (process pool over the cores,
         spawn context, single-threaded BLAS/OpenMP in the workers unless
         ``OMP_NUM_THREADS`` etc. are set) or ``"dask"`` (a Dask distributed cluster)
-    workers : local pool size (default ``os.cpu_count()``, at most one per sample)
+    workers : local pool size (default the cores this process may use, at most one per sample)
     scheduler : Dask scheduler address (``"tcp://host:8786"``) or a
         ``distributed.Client``; required for ``"dask"`` (a client given is not closed)
     progress : ``None``/``False`` (silent), ``True`` (:class:`TextProgress` on stderr) or
