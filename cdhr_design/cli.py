@@ -195,12 +195,73 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_synth_arm(args) -> int:
+    """``cdhr synth arm``: the decentralised inner loops designed on the coupled arm."""
+    import time
+    from pathlib import Path
+
+    from .params import ParameterError, load_robot
+    from .synthesis import export
+    from .synthesis.requirements import load_requirements
+    from .validation.arm import arm_design, design_poses, read_poses
+
+    robot = load_robot(args.robot)
+    if (args.scenario is None) == (args.poses is None):
+        raise ParameterError("synth arm: give --scenario NAME|FILE or --poses FILE (one)")
+    lo, hi = args.damping_range
+    if not (0 <= lo <= hi):
+        raise ParameterError(f"--damping-range {lo:g} {hi:g}: expected 0 <= LOW <= HIGH [s]")
+    if args.out and Path(args.out).is_dir():
+        raise ParameterError(f"--out {args.out}: is a directory; expected a JSON file")
+    req = load_requirements(args.requirements)
+    if args.scenario is not None:
+        from .trajectory import ScenarioError, load_scenario, plan_kinematic
+
+        try:
+            scenario = load_scenario(args.scenario)
+            if scenario.n_joints != robot.n_joints:
+                raise ParameterError(f"--scenario {args.scenario}: {scenario.n_joints} "
+                                     f"joints, {robot.name} has {robot.n_joints}")
+            plan = plan_kinematic(scenario, robot)
+        except ScenarioError as exc:
+            raise ParameterError(str(exc)) from None
+        poses = design_poses(plan.poses(args.path_poses), scenario.q_min, scenario.q_max,
+                             args.grid)
+        where = (f"{args.path_poses} poses along the {scenario.name} path and {args.grid} "
+                 "across its joint limits")
+    else:
+        poses = read_poses(args.poses, robot.n_joints)
+        where = f"{len(poses)} poses from {args.poses}"
+    t0 = time.perf_counter()
+    print(f"arm design of {robot.name}: {where}, cable damping tau_d {lo:g}-{hi:g} s",
+          flush=True)
+    res = arm_design(robot, poses, damping_range=(lo, hi), requirements=req,
+                     max_iter=args.max_iter,
+                     progress=lambda msg: print(f"[{time.perf_counter() - t0:5.0f} s] {msg}",
+                                                flush=True))
+    print(res.table())
+    if args.out:
+        export.write_json(args.out, res.to_dict())
+        print(f"wrote {args.out}")
+    if args.plot:
+        path = Path(args.plot) / "arm_design.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        res.plot(path)
+        print(f"wrote {path}")
+    if not res.passed:
+        print("requirements not met: " + "; ".join(res.failing), file=sys.stderr)
+        return 3
+    return 0
+
+
 def _cmd_synth(args) -> int:
     import numpy as np
 
     from .params import ParameterError
     from .synthesis import export
 
+    if args.what == "arm":
+        return _cmd_synth_arm(args)
     if args.what == "hinf":
         from .synthesis.hinf import generalized_plant, hinf_syn
 
@@ -387,11 +448,12 @@ def _design_from_args(args):
     from .validation.design import (
         CascadeDesign,
         load_inner_controllers,
+        load_outer_gains,
         synthesised_design,
     )
 
     robot = load_robot(args.robot)
-    kp, kd = args.outer_gains
+    kp, kd = args.outer_gains or (225.0, 21.21)
     switches = dict(gravity_compensation=not args.no_gravity_compensation,
                     friction_feedforward=not args.no_friction_feedforward,
                     outer_reading=args.outer_reading)
@@ -408,9 +470,12 @@ def _design_from_args(args):
             else:
                 raise ParameterError(f"--controllers {c}: no such file or directory")
         inner = load_inner_controllers(files, robot)
+        outer = PDGravity.diagonal(kp, kd, robot.n_joints)
+        stored = [g for g in (load_outer_gains(f, robot) for f in files) if g is not None]
+        if stored and args.outer_gains is None:        # the design file's own outer loop
+            outer, switches["outer_reading"] = stored[0]
         try:
-            design = CascadeDesign(robot=robot, inner=inner,
-                                   outer=PDGravity.diagonal(kp, kd, robot.n_joints),
+            design = CascadeDesign(robot=robot, inner=inner, outer=outer,
                                    rate=args.rate, **switches)
         except ValueError as exc:
             raise ParameterError(f"--controllers: {exc}") from None
@@ -441,20 +506,29 @@ def _cmd_validate(args) -> int:
 
     _robot, traj, design, hw = _run_setup(args)
     margin = None
+    if args.poses and not args.modes:
+        raise ParameterError("validate --poses: give --modes as well (the linearised "
+                             "closed loop at those poses)")
     if args.modes:
         import numpy as np
 
+        from .validation.arm import read_poses
         from .validation.stability import closed_loop_modes, inner_gain_margin
 
         n = design.robot.n_joints
         at = traj.hold + np.linspace(0.0, traj.move_time, args.modes)
         poses = traj.samples(at)[:, :n]
-        print(f"linearised closed loop at {args.modes} poses along the trajectory "
-              "(frictionless sliding drive, sensors without rounding or noise, no limits)"
-              " ...", flush=True)
+        where = f"{args.modes} poses along the trajectory"
+        if args.poses:
+            extra = read_poses(args.poses, n)
+            poses = np.vstack([poses, extra])
+            where += f" and {len(extra)} from {args.poses}"
+        print(f"linearised closed loop at {where} (frictionless sliding drive, sensors "
+              "without rounding or noise, no limits) ...", flush=True)
         margin = inner_gain_margin(design, poses)
         print(closed_loop_modes(design, poses[0]).table())
         print(margin.describe())
+        print(f"least damping ratio over the poses: {np.min(margin.damping):+.4f}")
     try:
         report = validate(design, traj, hardware=hw)
     except (ValidationError, ValueError) as exc:
@@ -462,12 +536,7 @@ def _cmd_validate(args) -> int:
     print(report.table())
     for note in report.notes:
         print(f"  {note}")
-    extra = None
-    if margin is not None:
-        lo, hi = margin.interval
-        extra = {"linearised": {"stable_as_designed": margin.stable_as_designed,
-                                "stable_inner_gain_scales": [lo, hi],
-                                "poses": len(margin.poses)}}
+    extra = None if margin is None else {"linearised": margin.to_dict()}
     _write_outputs(args, report, "validation.png", extra)
     if not report.passed:
         print("validation failed: " + ", ".join(m.name for m in report.failing),
@@ -548,9 +617,25 @@ def _cmd_plan(args) -> int:
         from .validation.validate import ValidationError
 
         robot = load_robot(args.robot or scenario.robot)
-        print(f"closed loop: synthesising the cascade of {robot.name} "
-              f"({robot.n_joints} inner loops) ...", flush=True)
-        design = synthesised_design(robot)
+        if args.controllers:
+            from .synthesis.outer import PDGravity
+            from .validation.design import CascadeDesign, load_inner_controllers, load_outer_gains
+
+            inner = load_inner_controllers(args.controllers, robot)
+            stored = [g for g in (load_outer_gains(f, robot) for f in args.controllers)
+                      if g is not None]
+            outer, reading = stored[0] if stored else \
+                (PDGravity.diagonal(225.0, 21.21, robot.n_joints), "cable")
+            try:
+                design = CascadeDesign(robot=robot, inner=inner, outer=outer,
+                                       outer_reading=reading)
+            except ValueError as exc:
+                raise ParameterError(f"--controllers: {exc}") from None
+            print(f"closed loop: the cascade of {', '.join(args.controllers)}", flush=True)
+        else:
+            print(f"closed loop: synthesising the cascade of {robot.name} "
+                  f"({robot.n_joints} inner loops, per joint) ...", flush=True)
+            design = synthesised_design(robot)
         source = result
         if source is None:
             ref = tracking_reference(scenario, plan)
@@ -587,7 +672,8 @@ def _add_design_args(p) -> None:
     p.add_argument("--controllers", nargs="*", help="inner-loop JSON files from 'cdhr synth "
                    "inner --out' (or directories of them); default: synthesise them")
     p.add_argument("--outer-gains", nargs=2, type=float, metavar=("KP", "KD"),
-                   default=(225.0, 21.21), help="outer PD gains (default B.13)")
+                   help="outer PD gains (default: those of a 'cdhr synth arm' file, else "
+                   "B.13: 225 21.21)")
     p.add_argument("--outer-reading", choices=["cable", "joint"], default="cable",
                    help="units of the outer gains: 3.16 as printed (cable, N/rad and N s/m)"
                    " or joint space (N m/rad, N m s/rad)")
@@ -637,8 +723,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parameter set the identified values go into (and the motor "
                          "damping for the harmonic fit)")
     pi.set_defaults(func=_cmd_identify)
-    py = sub.add_parser("synth", help="controller synthesis (inner H-infinity loop)")
-    py.add_argument("what", choices=["inner", "hinf"])
+    py = sub.add_parser("synth", help="controller synthesis: one joint's inner H-infinity "
+                        "loop (inner), the whole arm's (arm), a generalised plant (hinf)")
+    py.add_argument("what", choices=["inner", "arm", "hinf"])
     py.add_argument("plant", nargs="?", help="synth hinf: generalised plant .npz")
     py.add_argument("--robot", default="planar6_ansaldo")
     py.add_argument("--joint", type=int, default=5)
@@ -652,6 +739,18 @@ def build_parser() -> argparse.ArgumentParser:
     py.add_argument("--path", choices=["auto", "lmi", "riccati"], default="auto",
                     help="synth hinf: LMI, certified Riccati, or both and the better "
                          "verified (default)")
+    py.add_argument("--scenario", help="synth arm: design poses along this scenario's path "
+                    "(built-in name or TOML) and across its joint limits")
+    py.add_argument("--poses", help="synth arm: CSV of design poses, header q1,...,qn [rad]")
+    py.add_argument("--path-poses", type=int, default=11,
+                    help="synth arm --scenario: poses along the path (default 11)")
+    py.add_argument("--grid", type=int, default=8,
+                    help="synth arm --scenario: poses across the joint limits (default 8)")
+    py.add_argument("--damping-range", nargs=2, type=float, default=(5e-4, 1e-2),
+                    metavar=("LOW", "HIGH"), help="synth arm: cable structural damping "
+                    "tau_d range [s] the design must hold over (default 5e-4 1e-2)")
+    py.add_argument("--max-iter", type=int, default=40, help="synth arm: optimiser "
+                    "iterations (default 40)")
     py.add_argument("--nmeas", type=int, default=1)
     py.add_argument("--ncon", type=int, default=1)
     py.set_defaults(func=_cmd_synth)
@@ -679,6 +778,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also linearise the closed loop at POSES poses along the trajectory "
                     "(default 11): its least stable modes and the stable range of the inner "
                     "gains")
+    pv.add_argument("--poses", help="with --modes: also linearise at the poses of this CSV "
+                    "(header q1,...,qn, radians, one pose per row)")
     pv.add_argument("--json", help="metrics and verdict as JSON")
     pv.add_argument("--plot", help="directory for the figure")
     pv.set_defaults(func=_cmd_validate)
@@ -709,6 +810,9 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--closed-loop", action="store_true",
                     help="follow the plan (the optimal one with --optimise) with the "
                     "robot's synthesised cascade on the validator's model")
+    pn.add_argument("--controllers", nargs="+", help="--closed-loop: the cascade of these "
+                    "controller files ('cdhr synth arm --out' or per-joint 'synth inner' "
+                    "files); default: the per-joint synthesis")
     pn.add_argument("--out", help="joint trajectory CSV")
     pn.add_argument("--json", help="plan summary JSON")
     pn.add_argument("--plot", help="directory for the figures")

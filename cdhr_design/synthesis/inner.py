@@ -136,18 +136,20 @@ def step_metrics(system, t_final: float, settle: float = 0.02,
     return float(rise), settling, overshoot
 
 
-def verify(controller, plant, req: Requirements, horizon: float = 30.0) -> Verification:
+def verify(controller, plant, req: Requirements, horizon: float = 30.0,
+           points: int = 20001) -> Verification:
     """Check Table 3.1 on the loop ``plant`` (command -> dF) with ``controller``
-    (error -> command): step (rise 10-90 %, 2 % settling, overshoot; :func:`step_metrics`),
-    ramp error after ``horizon`` seconds [N], steady responses to d_p (direct path) and d_s
-    (sensor) [N]."""
+    (error -> command): step (rise 10-90 %, 2 % settling, overshoot; :func:`step_metrics`
+    on ``points`` samples), ramp error after ``horizon`` seconds [N], steady responses to
+    d_p (direct path) and d_s (sensor) [N]."""
     loop = control.series(control.ss(controller), control.ss(plant))
     t_cl = control.feedback(loop, 1)
     s_cl = control.feedback(control.ss([], [], [], [[1.0]]), loop)
     stable = bool(np.all(np.real(t_cl.poles()) < 0))
     if not stable:
         return Verification(checks=(), stable=False)
-    rise, settling, overshoot = step_metrics(t_cl, max(20 * req.settling_time_s, 10.0))
+    rise, settling, overshoot = step_metrics(t_cl, max(20 * req.settling_time_s, 10.0),
+                                             points=points)
     ramp_err = float(np.abs(ramp_response_at(s_cl, horizon, req.r0_N_s)[0]))
     dp = req.dp0_N * float(np.abs(control.frequency_response(s_cl, [req.wp_rad_s])
                                   .complex).ravel()[0])

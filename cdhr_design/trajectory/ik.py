@@ -512,6 +512,14 @@ class KinematicPlan:
     runtime_s: float = 0.0
 
     # ------------------------------------------------------------------ summaries
+    def poses(self, count: int = 11) -> np.ndarray:
+        """``count`` poses evenly spaced in time along the plan, first and last included,
+        (count, n) [rad] (the design and verification poses of a task)."""
+        if count < 1:
+            raise ValueError(f"poses: count must be >= 1, got {count}")
+        idx = np.linspace(0, len(self.t) - 1, int(count)).round().astype(int)
+        return self.q[idx].copy()
+
     @property
     def min_clearance(self) -> dict[str, float]:
         """Least clearance beyond the safety distance per obstacle and plane, m."""

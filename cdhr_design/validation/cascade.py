@@ -162,32 +162,44 @@ class CascadeController:
         return self._z0.copy()
 
     def reset(self) -> None:
-        """Inner controllers back to their initial states (zero unless :meth:`set_initial`
+        """Inner controllers back to their initial states (zero unless :meth:`hold`
         was called), sensors restarted, log cleared."""
         self.z = self._z0.copy()
         self.sensors.reset()
         self.log: list[np.ndarray] = []
 
-    def set_initial(self, errors: np.ndarray) -> None:
-        """Start each inner controller (now and after every :meth:`reset`) at its steady
-        state for constant errors [N]."""
+    def hold(self, commands: np.ndarray) -> np.ndarray:
+        """Start each inner controller (now and after every :meth:`reset`) at a steady
+        state in which it outputs ``commands`` [per mille], one per joint, and return the
+        constant errors [N] that hold it there.
+
+        The state x and error e solve x = A x + B e, C x + D e = u: with an integrator
+        (A has an eigenvalue 1) that is e = 0 and x on the integrator's direction; with a
+        near-integrator, the small error its finite DC gain needs.
+        """
+        errors = np.zeros(self.n)
         k0 = 0
         for i, c in enumerate(self.design.inner):
-            if c.order:
-                self._z0[k0:k0 + c.order] = np.linalg.solve(np.eye(c.order) - c.A,
-                                                            c.B[:, 0] * errors[i])
-                k0 += c.order
+            o = c.order
+            if o == 0:
+                errors[i] = commands[i] / c.D[0, 0]
+                continue
+            m = np.zeros((o + 1, o + 1))
+            m[:o, :o] = np.eye(o) - c.A
+            m[:o, o] = -c.B[:, 0]
+            m[o, :o] = c.C[0]
+            m[o, o] = c.D[0, 0]
+            rhs = np.zeros(o + 1)
+            rhs[o] = commands[i]
+            sol = np.linalg.lstsq(m, rhs, rcond=None)[0]
+            if not np.allclose(m @ sol, rhs, rtol=1e-8, atol=1e-10 * max(1.0, abs(commands[i]))):
+                raise ValueError(f"inner controller of joint {c.joint} ({c.source}) has no "
+                                 f"steady state giving the command {commands[i]:.4g}")
+            self._z0[k0:k0 + o] = sol[:o]
+            errors[i] = sol[o]
+            k0 += o
         self.reset()
-
-    def steady_command(self) -> np.ndarray:
-        """DC gain of each inner controller [per mille / N]."""
-        out = []
-        for c in self.design.inner:
-            g = c.D[0, 0]
-            if c.order:
-                g += float((c.C @ np.linalg.solve(np.eye(c.order) - c.A, c.B[:, 0]))[0])
-            out.append(g)
-        return np.array(out)
+        return errors
 
     def noise(self, steps: int) -> np.ndarray:
         """Force-sensor noise for ``steps`` samples, (steps, 2n) [N] (cables 1 then 2)."""

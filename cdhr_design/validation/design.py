@@ -172,11 +172,60 @@ def synthesised_design(robot: Robot | str = "two_link_rig", *, rate: float = 200
                          outer=PDGravity.diagonal(kp, kd, robot.n_joints), rate=rate, **kw)
 
 
-def load_inner_controllers(paths, robot: Robot) -> tuple[InnerController, ...]:
-    """Inner controllers from ``cdhr synth inner --out`` JSON files (key ``discrete``).
+def _read_document(p: Path) -> dict:
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"{p}: cannot read as JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"{p}: expected a JSON object (a file written by 'cdhr synth "
+                             "inner --out' or 'cdhr synth arm --out')")
+    return doc
 
-    Each file must name a joint of ``robot`` (:func:`joint_numbers`); a joint given twice
-    is refused.
+
+def _controller_entry(p: Path, entry, robot: Robot, where: str) -> InnerController:
+    """One ``{"joint", "discrete": {A, B, C, D, dt_s}}`` entry of a controller file."""
+    if not isinstance(entry, dict):
+        raise ParameterError(f"{p}: {where} is not a JSON object")
+    for key in ("joint", "discrete"):
+        if key not in entry:
+            raise ParameterError(f"{p}: {where}key {key!r} missing (expected a file written "
+                                 "by 'cdhr synth inner --out' or 'cdhr synth arm --out')")
+    disc = entry["discrete"]
+    if not isinstance(disc, dict):
+        raise ParameterError(f"{p}: {where}discrete is not a JSON object")
+    for key in ("A", "B", "C", "D", "dt_s"):
+        if key not in disc:
+            raise ParameterError(f"{p}: {where}discrete.{key} missing")
+    joint = entry["joint"]
+    if not isinstance(joint, int) or joint not in joint_numbers(robot):
+        raise ParameterError(f"{p}: {where}joint {joint!r} is not a joint of {robot.name} "
+                             f"({', '.join(map(str, joint_numbers(robot)))})")
+    try:
+        mats = [np.atleast_2d(np.asarray(disc[k], float)) for k in ("A", "B", "C", "D")]
+        dt = float(disc["dt_s"])
+    except (TypeError, ValueError):
+        raise ParameterError(f"{p}: {where}discrete A, B, C, D, dt_s must be numeric") \
+            from None
+    a, b, c, d = mats
+    if a.size == 0:
+        a, b, c = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
+    if a.shape[0] != a.shape[1] or b.shape != (a.shape[0], 1) or \
+            c.shape != (1, a.shape[0]) or d.shape != (1, 1):
+        raise ParameterError(f"{p}: {where}discrete A {a.shape}, B {b.shape}, C {c.shape}, "
+                             f"D {d.shape} do not form a SISO system")
+    if not all(np.all(np.isfinite(m)) for m in (a, b, c, d)) or not (np.isfinite(dt) and
+                                                                    dt > 0):
+        raise ParameterError(f"{p}: {where}discrete matrices must be finite and dt_s > 0")
+    return InnerController(joint, a, b, c, d, dt, str(p))
+
+
+def load_inner_controllers(paths, robot: Robot) -> tuple[InnerController, ...]:
+    """Inner controllers from ``cdhr synth inner --out`` JSON files (key ``discrete``) or
+    a ``cdhr synth arm --out`` file (key ``inner``: one entry per joint).
+
+    Each controller must name a joint of ``robot`` (:func:`joint_numbers`); a joint given
+    twice is refused.
 
     Raises
     ------
@@ -186,35 +235,46 @@ def load_inner_controllers(paths, robot: Robot) -> tuple[InnerController, ...]:
     out: dict[int, InnerController] = {}
     for p in paths:
         p = Path(p)
-        try:
-            doc = json.loads(p.read_text())
-        except (OSError, ValueError) as exc:
-            raise ParameterError(f"{p}: cannot read as JSON: {exc}") from None
-        for key in ("joint", "discrete"):
-            if key not in doc:
-                raise ParameterError(f"{p}: key {key!r} missing (expected a file written by "
-                                     "'cdhr synth inner --out')")
-        disc = doc["discrete"]
-        for key in ("A", "B", "C", "D", "dt_s"):
-            if key not in disc:
-                raise ParameterError(f"{p}: discrete.{key} missing")
-        joint = doc["joint"]
-        if not isinstance(joint, int) or joint not in joint_numbers(robot):
-            raise ParameterError(f"{p}: joint {joint!r} is not a joint of {robot.name} "
-                                 f"({', '.join(map(str, joint_numbers(robot)))})")
-        if joint in out:
-            raise ParameterError(f"{p}: a second controller for joint {joint} "
-                                 f"(first: {out[joint].source})")
-        try:
-            mats = [np.atleast_2d(np.asarray(disc[k], float)) for k in ("A", "B", "C", "D")]
-        except (TypeError, ValueError):
-            raise ParameterError(f"{p}: discrete A, B, C, D must be numeric matrices") from None
-        a, b, c, d = mats
-        if a.size == 0:
-            a, b, c = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
-        if a.shape[0] != a.shape[1] or b.shape != (a.shape[0], 1) or \
-                c.shape != (1, a.shape[0]) or d.shape != (1, 1):
-            raise ParameterError(f"{p}: discrete A {a.shape}, B {b.shape}, C {c.shape}, "
-                                 f"D {d.shape} do not form a SISO system")
-        out[joint] = InnerController(joint, a, b, c, d, float(disc["dt_s"]), str(p))
+        doc = _read_document(p)
+        if "inner" in doc:
+            entries = doc["inner"]
+            if not isinstance(entries, list):
+                raise ParameterError(f"{p}: 'inner' must be a list of controllers")
+            ctrls = [_controller_entry(p, e, robot, f"inner[{k}].")
+                     for k, e in enumerate(entries)]
+        else:
+            ctrls = [_controller_entry(p, doc, robot, "")]
+        for c in ctrls:
+            if c.joint in out:
+                raise ParameterError(f"{p}: a second controller for joint {c.joint} "
+                                     f"(first: {out[c.joint].source})")
+            out[c.joint] = c
     return tuple(out[j] for j in sorted(out))
+
+
+def load_outer_gains(path, robot: Robot) -> tuple[PDGravity, str] | None:
+    """The outer gains and their reading stored in a ``cdhr synth arm --out`` file (key
+    ``outer``: ``K_P``, ``K_D`` (n x n), ``reading``), or None if the file has none."""
+    p = Path(path)
+    doc = _read_document(p)
+    outer = doc.get("outer")
+    if outer is None:
+        return None
+    n = robot.n_joints
+    try:
+        kp = np.asarray(outer["K_P"], float)
+        kd = np.asarray(outer["K_D"], float)
+        reading = str(outer.get("reading", "cable"))
+    except (KeyError, TypeError, ValueError):
+        raise ParameterError(f"{p}: outer must hold numeric K_P and K_D ({n} x {n})") \
+            from None
+    if kp.shape != (n, n) or kd.shape != (n, n):
+        raise ParameterError(f"{p}: outer K_P {kp.shape}, K_D {kd.shape}; {robot.name} needs "
+                             f"{n} x {n}")
+    if reading not in ("cable", "joint"):
+        raise ParameterError(f"{p}: outer.reading must be 'cable' or 'joint', got "
+                             f"{reading!r}")
+    try:
+        return PDGravity(kp, kd), reading
+    except ValueError as exc:
+        raise ParameterError(f"{p}: outer: {exc}") from None

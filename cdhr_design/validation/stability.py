@@ -160,7 +160,7 @@ class Linearisation:
             raise ValueError(f"pose has {q.size} angles, the robot {n} joints")
         x0, tau0 = rest_state(self.system, self.plant, q)
         ctrl = self.ctrl
-        ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
+        ctrl.hold(tau0 / ctrl.scale)
         z0 = ctrl.initial_state
         z0[ctrl.n_inner:ctrl.n_inner + n] = q          # previous sample: the same pose
         z0[-1] = 1.0                                   # started: velocity estimate on
@@ -265,6 +265,8 @@ class GainMargin:
         the design is stable there); NaN if no k in the searched range is stable
     scale_max : the largest scale searched
     times : (K,) times of the poses along a path [s], or None
+    damping : (K,) least damping ratio of the oscillatory modes at scale 1 [-] (-1: a
+        real mode outside the unit circle), or None
     """
 
     poses: np.ndarray
@@ -272,6 +274,26 @@ class GainMargin:
     upper: np.ndarray
     scale_max: float
     times: np.ndarray | None = None
+    damping: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        """Per pose and over all poses, JSON-ready (angles [rad], scales and damping [-])."""
+        lo, hi = self.interval
+        per = []
+        for k, q in enumerate(self.poses):
+            row = {"q_rad": [float(v) for v in q],
+                   "stable_inner_gain_scales": [float(self.lower[k]), float(self.upper[k])]}
+            if self.damping is not None:
+                row["least_damping"] = float(self.damping[k])
+            if self.times is not None:
+                row["t_s"] = float(self.times[k])
+            per.append(row)
+        out = {"stable_as_designed": self.stable_as_designed,
+               "stable_inner_gain_scales": [lo, hi], "poses": len(self.poses),
+               "per_pose": per}
+        if self.damping is not None:
+            out["least_damping"] = float(np.min(self.damping))
+        return out
 
     def plot(self, path=None, **kw):
         """The stable band per pose (:func:`~cdhr_design.plotting.stability.plot_gain_margin`)."""
@@ -329,36 +351,51 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
     one = Linearisation(design, plant, substeps, cable_damping_time)
     two = Linearisation(design.with_(inner=tuple(c.scaled(2.0) for c in design.inner)),
                         plant, substeps, cable_damping_time, system=one.system)
-    grid = np.linspace(0.0, scale_max, 161)[1:]
+    from ..synthesis.arm import least_damping
+
     lower = np.full(len(poses), np.nan)
     upper = np.full(len(poses), np.nan)
+    damping = np.full(len(poses), np.nan)
     for k_pose, q in enumerate(poses):
-        phi1, phi2 = one.jacobian(q), two.jacobian(q)
-        slope = phi2 - phi1
-
-        def stable(k, phi1=phi1, slope=slope):
-            lam = np.linalg.eigvals(phi1 + (k - 1.0) * slope)
-            return bool(np.max(np.abs(lam)) <= 1.0 + UNIT_CIRCLE_TOLERANCE)
-
-        def edge(inside, outside):
-            while abs(outside - inside) > 1e-4 * max(inside, outside):
-                mid = 0.5 * (inside + outside)
-                inside, outside = (mid, outside) if stable(mid) else (inside, mid)
-            return inside
-
-        ok = np.array([stable(k) for k in grid])
-        if ok.any():
-            idx = np.flatnonzero(ok)
-            near = idx[np.argmin(np.abs(grid[idx] - 1.0))]
-            a = near
-            while a > 0 and ok[a - 1]:
-                a -= 1
-            b = near
-            while b < len(grid) - 1 and ok[b + 1]:
-                b += 1
-            lower[k_pose] = edge(grid[a], grid[a - 1] if a > 0 else 0.0)
-            upper[k_pose] = grid[b] if b == len(grid) - 1 else edge(grid[b], grid[b + 1])
+        phi1 = one.jacobian(q)
+        damping[k_pose] = least_damping(phi1, one.dt)
+        lower[k_pose], upper[k_pose] = _stable_interval(phi1, two.jacobian(q) - phi1,
+                                                        scale_max)
         if progress is not None:
             progress(k_pose + 1, len(poses))
     return GainMargin(poses=poses, lower=lower, upper=upper, scale_max=float(scale_max),
-                      times=None if times is None else np.asarray(times, float))
+                      times=None if times is None else np.asarray(times, float),
+                      damping=damping)
+
+
+def _stable_interval(phi1: np.ndarray, slope: np.ndarray, scale_max: float,
+                     points: int = 160) -> tuple[float, float]:
+    """The interval of k nearest to 1 in which phi1 + (k - 1) slope has no eigenvalue
+    outside the unit circle: ``points`` values of k in (0, ``scale_max``], the ends
+    refined by bisection to 1e-4 relative; (NaN, NaN) if none is stable."""
+    grid = np.linspace(0.0, scale_max, int(points) + 1)[1:]
+
+    def stable(k):
+        lam = np.linalg.eigvals(phi1 + (k - 1.0) * slope)
+        return bool(np.max(np.abs(lam)) <= 1.0 + UNIT_CIRCLE_TOLERANCE)
+
+    def edge(inside, outside):
+        while abs(outside - inside) > 1e-4 * max(inside, outside):
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if stable(mid) else (inside, mid)
+        return inside
+
+    ok = np.array([stable(k) for k in grid])
+    if not ok.any():
+        return float("nan"), float("nan")
+    idx = np.flatnonzero(ok)
+    near = idx[np.argmin(np.abs(grid[idx] - 1.0))]
+    a = near
+    while a > 0 and ok[a - 1]:
+        a -= 1
+    b = near
+    while b < len(grid) - 1 and ok[b + 1]:
+        b += 1
+    lower = edge(grid[a], grid[a - 1] if a > 0 else 0.0)
+    upper = grid[b] if b == len(grid) - 1 else edge(grid[b], grid[b + 1])
+    return float(lower), float(upper)

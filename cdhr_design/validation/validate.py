@@ -303,7 +303,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
                                 symbolic=engine == "rodas3")
     x0, tau0 = rest_state(system, plant, trajectory.q_ref(0.0))
     ctrl = _controller(design, hw)
-    ctrl.set_initial((tau0 / ctrl.scale) / ctrl.steady_command())
+    ctrl.hold(tau0 / ctrl.scale)
     recorded = ["chain.q", "cables.dF", "actuator.current", "actuator.voltage", "chain.ee"]
     try:
         if engine == "rodas3":

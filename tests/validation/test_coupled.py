@@ -1,0 +1,57 @@
+"""The coupled sampled models (cdhr_design.validation.coupled) against the validator's own
+period map (cdhr_design.validation.stability): two independent linearisations -- the
+exact zero-order hold of the continuous plant composed with the control law's Jacobians,
+and the CasADi Jacobian of the RODAS3 period map -- give the same closed loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cdhr_design.validation.arm import coupled_gain_margin
+from cdhr_design.validation.coupled import coupled_models
+from cdhr_design.validation.design import synthesised_design
+from cdhr_design.validation.stability import Linearisation, inner_gain_margin
+
+POSES = np.array([[0.3, 0.1], [-0.4, 0.6], [0.0, 0.0]])
+
+
+@pytest.fixture(scope="module")
+def design():
+    return synthesised_design("two_link_rig", synthesis="riccati")
+
+
+def test_spectral_radius_matches_period_map(design):
+    """At three poses, for the design and three times its gains, the spectral radius of
+    the composed closed loop equals that of the period map's Jacobian within 1e-4 (the
+    difference is RODAS3's error against the exact exponential over 5 ms); the
+    eigenvalues of largest modulus agree within 1e-3."""
+    models = coupled_models(design, POSES, cable_damping_times=(5e-4,))
+    for gain in (1.0, 3.0):
+        d = design.with_(inner=tuple(c.scaled(gain) for c in design.inner))
+        lin = Linearisation(d, None, 3, 5e-4)
+        for m, q in zip(models, POSES, strict=True):
+            mine = np.linalg.eigvals(m.closed_loop(d.inner))
+            theirs = np.linalg.eigvals(lin.jacobian(q))
+            assert np.max(np.abs(mine)) == pytest.approx(np.max(np.abs(theirs)), abs=1e-4)
+            top_m = np.sort_complex(mine[np.argsort(-np.abs(mine))][:6])
+            top_t = np.sort_complex(theirs[np.argsort(-np.abs(theirs))][:6])
+            assert np.max(np.abs(top_m - top_t)) < 1e-3
+
+
+def test_gain_margin_matches_period_map(design):
+    """The stable range of the common inner-gain scale from the coupled models equals the
+    period map's (inner_gain_margin) within 1 %."""
+    models = coupled_models(design, POSES[:2], cable_damping_times=(5e-4,))
+    ours = coupled_gain_margin(models, design.inner)
+    ref = inner_gain_margin(design, POSES[:2])
+    np.testing.assert_allclose(ours.lower, ref.lower, rtol=1e-2)
+    np.testing.assert_allclose(ours.upper, ref.upper, rtol=1e-2)
+
+
+def test_bad_input_named(design):
+    with pytest.raises(ValueError, match="poses have 3 angles, the robot 2 joints"):
+        coupled_models(design, np.zeros((1, 3)))
+    models = coupled_models(design, POSES[:1])
+    with pytest.raises(ValueError, match="1 inner controllers for 2 joints"):
+        models.models[0].closed_loop(design.inner[:1])
