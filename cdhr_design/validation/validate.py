@@ -375,7 +375,10 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
                               float(i_max[i]), "A"))
         metrics.append(Metric(f"peak voltage {nm}", float(np.abs(volt[:, i]).max()),
                               float(v_max[i]), "V"))
-    notes = (f"outer loop: {design.outer_reading} reading of 3.16",
+    kp_d, kd_d = np.diag(design.outer.K_P), np.diag(design.outer.K_D)
+    notes = (f"outer loop: {design.outer_reading} reading of 3.16, K_P diag "
+             f"[{', '.join(f'{v:.4g}' for v in kp_d)}], K_D diag "
+             f"[{', '.join(f'{v:.4g}' for v in kd_d)}]",
              f"cable damping tau_d = {cable_damping_time:g} s",
              f"feed-forward: friction {design.friction_feedforward}, velocity "
              f"{design.velocity_feedforward}; gravity compensation "
