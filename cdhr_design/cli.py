@@ -206,8 +206,8 @@ def _cmd_synth_arm(args) -> int:
     from .validation.arm import arm_design, design_poses, read_poses
 
     robot = load_robot(args.robot)
-    if (args.scenario is None) == (args.poses is None):
-        raise ParameterError("synth arm: give --scenario NAME|FILE or --poses FILE (one)")
+    if args.scenario is not None and args.poses is not None:
+        raise ParameterError("synth arm: give --scenario NAME|FILE or --poses FILE, not both")
     lo, hi = args.damping_range
     if not (0 <= lo <= hi):
         raise ParameterError(f"--damping-range {lo:g} {hi:g}: expected 0 <= LOW <= HIGH [s]")
@@ -229,14 +229,28 @@ def _cmd_synth_arm(args) -> int:
                              args.grid)
         where = (f"{args.path_poses} poses along the {scenario.name} path and {args.grid} "
                  "across its joint limits")
-    else:
+        limits = (scenario.q_min, scenario.q_max)
+    elif args.poses is not None:
         poses = read_poses(args.poses, robot.n_joints)
         where = f"{len(poses)} poses from {args.poses}"
+        limits = None
+    else:
+        import numpy as np
+
+        traj = _parse_trajectory(args.trajectory, robot.n_joints)
+        along = traj.samples(traj.hold + np.linspace(0.0, traj.move_time,
+                                                     args.path_poses))[:, :robot.n_joints]
+        lo_q, hi_q = traj.q_range
+        poses = design_poses(along, lo_q - 0.5, hi_q + 0.5, args.grid)
+        limits = (lo_q - 0.5, hi_q + 0.5)
+        where = (f"{args.path_poses} poses along the move {args.trajectory or 'of Table 3.2'}"
+                 f" and {args.grid} within 0.5 rad of its range")
+    kp, kd = args.outer_gains if args.outer_gains else (None, None)
     t0 = time.perf_counter()
     print(f"arm design of {robot.name}: {where}, cable damping tau_d {lo:g}-{hi:g} s",
           flush=True)
     res = arm_design(robot, poses, damping_range=(lo, hi), requirements=req,
-                     max_iter=args.max_iter,
+                     max_iter=args.max_iter, kp=kp, kd=kd, q_limits=limits,
                      progress=lambda msg: print(f"[{time.perf_counter() - t0:5.0f} s] {msg}",
                                                 flush=True))
     print(res.table())
@@ -751,6 +765,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "tau_d range [s] the design must hold over (default 5e-4 1e-2)")
     py.add_argument("--max-iter", type=int, default=40, help="synth arm: optimiser "
                     "iterations (default 40)")
+    py.add_argument("--trajectory", help="synth arm without --scenario/--poses: design poses "
+                    "along this move Q0:Q1:VMAX:AMAX (default the Table 3.2 move)")
+    py.add_argument("--outer-gains", nargs=2, type=float, metavar=("KP", "KD"),
+                    help="synth arm: outer gains of 3.16 as printed [N/rad, N s/m] (default: "
+                    "K_P = 2 x 10 N / 2e-3 rad, K_D = sqrt(2 K_P))")
     py.add_argument("--nmeas", type=int, default=1)
     py.add_argument("--ncon", type=int, default=1)
     py.set_defaults(func=_cmd_synth)

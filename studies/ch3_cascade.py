@@ -22,6 +22,11 @@ Readings (the spec leaves them open):
 Agreement within a factor of about two is what the published data supports; the entries
 outside it are marked and explained at the end.
 
+Second table: the toolkit's own design for the rig (``cdhr synth arm --robot
+two_link_rig``: inner loops tuned on the coupled rig over the cable-damping range, outer
+stiffness K_P = 2 x 10 N / 2e-3 rad from the requirements, K_D = sqrt(2 K_P)) against the
+experiment column and the validator's requirements (the experiment rounded up).
+
 Run: python studies/ch3_cascade.py [OUT_DIR]
 """
 
@@ -36,11 +41,29 @@ from cdhr_design.validation.validate import validate
 #: Table 3.2, simulation column: (acceleration, constant velocity)
 PUBLISHED = {"e_q J5": (2.7e-3, 1.5e-3), "e_q J6": (3.7e-3, 1.5e-3),
              "e_dF J5": (6.7, 0.8), "e_dF J6": (10.6, 0.5)}
+#: Table 3.2, experiment column
+EXPERIMENT = {"e_q J5": (4.9e-3, 1.4e-3), "e_q J6": (7.1e-3, 0.7e-3),
+              "e_dF J5": (18.3, 6.8), "e_dF J6": (27.9, 10.0)}
 UNITS = {"e_q": "rad", "e_dF": "N"}
 
 
-def run(out_dir=None) -> dict:
-    """Validate the default design on the Table 3.2 move; print the table side by side."""
+def arm_designed(move: JointTrajectory):
+    """The rig's arm design (poses along the move and within 0.5 rad of it) and its
+    validation on the move."""
+    import numpy as np
+
+    from cdhr_design.validation.arm import arm_design, design_poses
+
+    along = move.samples(move.hold + np.linspace(0.0, move.move_time, 6))[:, :2]
+    lo, hi = move.q_range
+    res = arm_design("two_link_rig", design_poses(along, lo - 0.5, hi + 0.5, 4),
+                     q_limits=(lo - 0.5, hi + 0.5))
+    return res, validate(res.design, move)
+
+
+def run(out_dir=None, arm: bool = True) -> dict:
+    """Validate the default design on the Table 3.2 move; print the table side by side
+    (and, with ``arm``, the arm-designed cascade against the experiment column)."""
     design = synthesised_design("two_link_rig")
     report = validate(design, JointTrajectory.table_3_2())
     print("Table 3.2: maximum tracking errors, two-link rig (simulation column)")
@@ -78,13 +101,31 @@ def run(out_dir=None) -> dict:
           "position errors, is unstable on this model (first cable-link mode, module "
           "docstring).")
     print(report.table())
+    out = {"report": report, "ours": ours, "outside": outside, "largest_in": largest_in}
+    if arm:
+        res, rep_arm = arm_designed(JointTrajectory.table_3_2())
+        print("\nThe toolkit's arm design for the rig (K_P "
+              f"{res.design.outer.K_P[0, 0]:.4g} N/rad, K_D {res.design.outer.K_D[0, 0]:.4g} "
+              "N s/m, inner loops tuned on the coupled rig) against Table 3.2's experiment")
+        print(f"{'':10s} {'acceleration':>24s} {'constant velocity':>24s}")
+        print(f"{'':10s} {'experiment':>11s} {'ours':>11s}  {'experiment':>11s} {'ours':>11s}"
+              "  unit")
+        for key, (x_acc, x_const) in EXPERIMENT.items():
+            o_acc = rep_arm.value(f"{key} (acceleration)")
+            o_const = rep_arm.value(f"{key} (constant velocity)")
+            print(f"{key:10s} {x_acc:11.3g} {o_acc:11.3g}  {x_const:11.3g} {o_const:11.3g}  "
+                  f"{UNITS[key.split()[0]]:>4s}")
+        print("validator (requirements: the experiment column rounded up): "
+              + ("PASSED" if rep_arm.passed else
+                 "FAILED: " + ", ".join(m.name for m in rep_arm.failing)))
+        out.update(arm=res, arm_report=rep_arm)
     if out_dir is not None:
         from pathlib import Path
 
         path = Path(out_dir) / "ch3_cascade.png"
         report.plot(path)
         print(f"wrote {path}")
-    return {"report": report, "ours": ours, "outside": outside, "largest_in": largest_in}
+    return out
 
 
 if __name__ == "__main__":

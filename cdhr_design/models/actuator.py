@@ -199,3 +199,34 @@ def steady_speed(voltage: float, resistance: float, torque_constant: float,
 def stall_current(voltage: float, resistance: float) -> float:
     """Closed-form stall current V / R [A]."""
     return voltage / resistance
+
+
+def current_loop_overshoot(resistance, inductance, kp, ki) -> np.ndarray:
+    """Step overshoot of the driver's PI current loop (torque mode) [-], per joint.
+
+    The loop of the ``"torque_mode"`` actuator, the back-EMF left out (the motor is slow
+    against the electrical time constant L/R): i / i_ref = (K_p s + K_i) /
+    (L s^2 + (R + K_p) s + K_i).  Its zero makes even an overdamped loop overshoot; this is
+    the transient by which a current held at the limit (a reference step to +-i_max) may
+    exceed it.
+
+    Parameters
+    ----------
+    resistance [ohm], inductance [H], kp [V/A], ki [V/(A s)] : array_like per joint
+
+    Returns
+    -------
+    ndarray
+        max(i(t)) / i_ref - 1 of the unit step response, >= 0.
+    """
+    from scipy import signal
+
+    r, l_, p, i_ = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float))
+                                         for v in (resistance, inductance, kp, ki)))
+    out = np.zeros(r.shape)
+    for k in range(r.size):
+        tf = signal.lti([p[k], i_[k]], [l_[k], r[k] + p[k], i_[k]])
+        t_end = 20.0 * max(l_[k] / (r[k] + p[k]), (r[k] + p[k]) / i_[k])
+        _, y = signal.step(tf, T=np.linspace(0.0, t_end, 20001))
+        out[k] = max(0.0, float(np.max(y)) - 1.0)
+    return out

@@ -4,8 +4,6 @@ stable band of the common inner-gain scale, with the acceptance lines."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from .save import save_figure
@@ -57,8 +55,7 @@ def plot_arm_design(result, path=None):
     fig.suptitle(f"{result.design.robot.name}: coupled closed loop, "
                  f"{'PASSED' if result.passed else 'not met'}", fontsize=10)
     fig.tight_layout()
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    if path is not None:                       # save_figure creates the folder
         save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

@@ -9,7 +9,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from ..compile_cache import have_compiler
@@ -249,13 +248,13 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
     """The built-in inspection scenario (section 1.2.2): the kinematic plan and the
     Fig. 1.3 comparison of a rigid-model plan and the elastic-aware optimal one, both run
     open loop on the elastic robot (N = 40 intervals to stay within the report's time),
-    and, given the robot's cascade ``design``, the optimal plan's joint path followed in
-    closed loop (compiled when gcc is there), with the closed loop linearised along the
-    path; if that finds the design unstable there, the replay again with the inner gains
-    scaled into the range stable along the path (0.8 x its upper end), and Table 3.1
-    checked for the scaled loops of the joints designed in ``inner`` (InnerLoopDesigns).
-    ``fast``: the first 5 s of the plan, N = 10 intervals and no closed-loop replay (the
-    six-joint replay is the report's longest computation)."""
+    and the optimal plan's joint path followed in closed loop (compiled when gcc is there)
+    by two cascades side by side: the per-joint ``design`` (chapter 3, B.13) and the arm
+    design (:func:`~cdhr_design.validation.arm.arm_design` on 11 poses of the path and 8
+    across its joint limits, over the cable-damping range), each with the closed loop
+    linearised along the path.  ``inner`` is unused (kept for the caller's signature).
+    ``fast``: the first 5 s of the plan, N = 10 intervals, no arm design and no
+    closed-loop replay (the six-joint replays are the report's longest computations)."""
 
     from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
     from ..trajectory.closed_loop import closed_loop_replay
@@ -264,33 +263,24 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
     plan = plan_kinematic(sc, robot, dt=0.02)
     comparison = elasticity_comparison(sc, plan=plan, intervals=10 if fast else 40,
                                        window=(0.0, 5.0) if fast else None)
-    closed = scaled = None
+    closed = arm = arm_closed = None
     if design is not None and not fast:
+        from ..validation.arm import arm_design, design_poses
+
         cc = have_compiler()
         closed = closed_loop_replay(comparison.ocp, design, compile_c=cc)
-        margin = closed.gain_margin
-        lo, hi = margin.interval if margin is not None else (np.nan, np.nan)
-        if margin is not None and not margin.stable_as_designed and lo < hi < 1.0:
-            # the same cascade with its inner gains inside the range stable along the path
-            k = round(0.8 * hi, 2) if 0.8 * hi > lo else 0.5 * (lo + hi)
-            scaled = closed_loop_replay(
-                comparison.ocp, design.with_(inner=tuple(c.scaled(k) for c in design.inner)),
-                compile_c=cc, stability_poses=0)
-            from ..synthesis.inner import Requirements, verify
-
-            table31 = {}
-            for d in inner:
-                ver = verify(control.ss(d.reduced) * k, d.plants.loop, Requirements())
-                table31[d.joint] = [c.name for c in ver.checks if not c.passed] \
-                    if ver.stable else ["stability"]
-            scaled = (k, scaled, table31)
+        arm = arm_design(robot, design_poses(plan.poses(11), sc.q_min, sc.q_max, 8),
+                         q_limits=(sc.q_min, sc.q_max))
+        arm_closed = closed_loop_replay(comparison.ocp, arm.design, compile_c=cc)
     return {"plan": plan, "comparison": comparison, "closed_loop": closed,
-            "closed_loop_scaled": scaled}
+            "arm": arm, "closed_loop_arm": arm_closed}
 
 
 def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False) -> dict:
     """The default design on the two-link rig (joints 5 and 6 of the prototype): the
-    Table 3.2 move on the nonlinear model, the same with a gravity-compensating pulley
+    Table 3.2 move on the nonlinear model, the same with the rig's arm design (inner loops
+    tuned on the coupled rig, outer stiffness from the requirements; not in the quick
+    form), the same with a gravity-compensating pulley
     pair on J5, and the closed-loop validation of the Table 3.2 move on ``samples`` plants
     of the Table A.2 box (local process pool; the runs JIT-compiled once per worker when
     gcc is there).  The inner loops alone over the box are verified in section 7
@@ -318,6 +308,15 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
                                settle_window=0.5)
     cc = have_compiler() and not fast
     nominal = validate(design, traj, compile_c=cc)
+    arm = arm_run = None
+    if not fast:
+        from ..validation.arm import arm_design, design_poses
+
+        along = traj.samples(traj.hold + np.linspace(0.0, traj.move_time, 6))[:, :2]
+        lo_q, hi_q = traj.q_range
+        arm = arm_design(rig, design_poses(along, lo_q - 0.5, hi_q + 0.5, 4),
+                         q_limits=(lo_q - 0.5, hi_q + 0.5))
+        arm_run = validate(arm.design, traj, compile_c=cc)
     pair = design_for_robot(rig, 1, [0.0, 0.0], theta_range=(-0.2, 0.8))
     ver = pair["refined"].verification
     with_pulley = validate(design.with_(pulleys={5: (ver.theta, ver.net)}), traj)
@@ -334,7 +333,8 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
             move = JointTrajectory(q0, q0 + 0.02, 0.01, 0.005, hold=0.5, rest=1.0,
                                    settle_window=0.5)
         six = validate(design6, move)
-    return {"design": design, "nominal": nominal, "with_pulley": with_pulley,
+    return {"design": design, "nominal": nominal, "arm": arm, "arm_nominal": arm_run,
+            "with_pulley": with_pulley,
             "pulley_error_Nm": pair["refined"].max_abs_error,
             "closed_loop_robustness": closed, "six_joint_design": design6,
             "six_joint": six}

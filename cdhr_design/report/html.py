@@ -59,6 +59,9 @@ def summary(data: ReportData) -> dict:
             for d in data.inner_loops},
         "validation": None if not data.validation else {
             "two_link_rig": data.validation["nominal"].to_json(),
+            "two_link_rig_arm_design": (data.validation["arm_nominal"].to_json()
+                                        if data.validation.get("arm_nominal") is not None
+                                        else None),
             "two_link_rig_with_J5_pulley": data.validation["with_pulley"].to_json(),
             "closed_loop_robustness": data.validation["closed_loop_robustness"].to_json(),
             "six_joint": (data.validation["six_joint"].to_json()
@@ -67,7 +70,12 @@ def summary(data: ReportData) -> dict:
             "plan": data.trajectory["plan"].to_json(),
             "elasticity_comparison": data.trajectory["comparison"].to_dict(),
             "closed_loop": (data.trajectory["closed_loop"].to_dict()
-                            if data.trajectory.get("closed_loop") is not None else None)},
+                            if data.trajectory.get("closed_loop") is not None else None),
+            "arm_design": (data.trajectory["arm"].to_dict()
+                           if data.trajectory.get("arm") is not None else None),
+            "closed_loop_arm": (data.trajectory["closed_loop_arm"].to_dict()
+                                if data.trajectory.get("closed_loop_arm") is not None
+                                else None)},
         "timings_s": data.timings,
     }
 
@@ -155,6 +163,8 @@ def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
                      tmp / "robustness_closed_loop.png"))]
         if v.get("six_joint") is not None:
             jobs.append((5, lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
+        if v.get("arm_nominal") is not None:
+            jobs.append((5, lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
     if data.trajectory:
         t = data.trajectory
         for kind in ("scenario", "strip"):
@@ -164,7 +174,14 @@ def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
         if closed is not None and closed.gain_margin is not None:
             jobs.append((1, lambda: closed.gain_margin.plot(
                 tmp / "closed_loop_gain_margin.png",
-                title="six-joint cascade linearised along the plan")))
+                title="per-joint design (chapter 3) linearised along the plan")))
+        arm_closed = t.get("closed_loop_arm")
+        if arm_closed is not None and arm_closed.gain_margin is not None:
+            jobs.append((1, lambda: arm_closed.gain_margin.plot(
+                tmp / "closed_loop_arm_gain_margin.png",
+                title="arm design linearised along the plan")))
+        if t.get("arm") is not None:
+            jobs.append((2, lambda: t["arm"].plot(tmp / "arm_design.png")))
     return jobs
 
 
@@ -393,6 +410,7 @@ def _validation_html(data: ReportData) -> str:
              "<ul>" + "".join(f"<li>{esc(n)}</li>" for n in nom.notes) + "</ul>",
              '<img src="validation_rig.png" alt="validation">',
              '<img src="validation_rig_pulley.png" alt="validation with pulley">',
+             *_rig_arm_html(v),
              "<h3>Closed loop over the parameter uncertainty</h3>",
              f"<p>The Table 3.2 move validated as above on {cl.n} plants drawn uniformly "
              "from the Table A.2 cable box (the controllers keep the nominal parameters); "
@@ -412,15 +430,88 @@ def _validation_html(data: ReportData) -> str:
     return "\n".join(parts)
 
 
+def _rig_arm_html(v: dict) -> list[str]:
+    """Section 8's rig under the toolkit's arm design (not in the quick form)."""
+    arm, run = v.get("arm"), v.get("arm_nominal")
+    if arm is None or run is None:
+        return []
+    esc = html.escape
+    kp, kd = arm.design.outer.K_P[0, 0], arm.design.outer.K_D[0, 0]
+    return ["<h3>The same move with the arm-designed cascade</h3>",
+            "<p><code>cdhr synth arm --robot two_link_rig</code>: the inner loops tuned on "
+            "the coupled rig linearised along the move and around it, over the cable "
+            f"damping range {arm.damping_range[0]:g}-{arm.damping_range[1]:g} s, with Table "
+            f"3.1 kept on each joint; the outer stiffness K_P = {kp:.4g} N/rad from the "
+            "requirements (twice the force-error allowance over the position-error "
+            f"allowance), K_D = sqrt(2 K_P) = {kd:.4g} N s/m (B.13's ratio).</p>",
+            f"<p><b>{'PASSED' if run.passed else 'FAILED'}</b> against the same "
+            "requirements" + ("" if run.passed else ": " + esc(", ".join(
+                m.name for m in run.failing))) + ".</p>",
+            f"<pre>{esc(run.table())}</pre>",
+            '<img src="validation_rig_arm.png" alt="validation, arm design">']
+
+
 def _fast_note(data: ReportData) -> str:
     if not getattr(data, "fast", False):
         return ""
     return ("<p><b>Quick form</b> (<code>cdhr report --fast</code>): shorter simulations, "
             "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
             "by the Riccati path alone and verified on the nominal plant only, 0.05 rad "
-            "validation moves, the first 5 s of the plan with N = 10 for the optimal plan and "
-            "no closed-loop replay of it. "
+            "validation moves, the first 5 s of the plan with N = 10 for the optimal plan, "
+            "no arm designs and no closed-loop replay. "
             "Run <code>cdhr report</code> for the full report.</p>")
+
+
+def _closed_loop_html(t: dict) -> list[str]:
+    """Section 9's closed-loop part: the per-joint and the arm design side by side."""
+    esc = html.escape
+    closed, arm, arm_closed = t.get("closed_loop"), t.get("arm"), t.get("closed_loop_arm")
+    if closed is None:
+        return []
+    out = ["<h3>The optimal plan followed in closed loop: per-joint and arm design</h3>",
+           "<p>The elastic-aware plan's joint path as the reference of the six-joint cascade "
+           "on the validator's model, by two designs. <b>Per-joint</b> (chapter 3): each "
+           "inner loop synthesised on its own joint with the link held, B.13 outer gains. "
+           "<b>Arm design</b> (<code>cdhr synth arm --scenario manhole_inspection</code>): "
+           "the same per-joint loops as the start, tuned on the coupled arm linearised at 11 "
+           "poses of the path and 8 across its joint limits, at both ends of the cable "
+           "damping range, Table 3.1 kept on every joint, outer stiffness from the "
+           "requirements. Each closed loop is also linearised along the path (the "
+           "validator's sampled loop without limits and quantisation, the drive sliding "
+           "without friction: <code>cdhr validate --modes</code>).</p>"]
+    rows = []
+    for label, run in (("per-joint (chapter 3, B.13)", closed),
+                       ("arm design", arm_closed)):
+        if run is None:
+            continue
+        rep = run.report
+        peak = max((m.value for m in rep.metrics if m.name.startswith("peak current")),
+                   default=float("nan"))
+        i_max = max((m.limit for m in rep.metrics if m.name.startswith("peak current")),
+                    default=float("nan"))
+        band = "-"
+        if run.gain_margin is not None:
+            lo, hi = run.gain_margin.interval
+            band = f"{lo:.3g}-{hi:.3g}" + ("" if run.gain_margin.stable_as_designed
+                                             else " (unstable as designed)")
+        rows.append((label, band, f"{1e3 * run.rms_deviation:.2f}",
+                     f"{1e3 * run.max_deviation:.2f}", f"{1e3 * run.target_deviation:.2f}",
+                     f"{peak:.3g} / {i_max:.3g}", "yes" if rep.passed else "NO"))
+    out.append(_table(["design", "stable inner-gain scales along the path [-]",
+                       "RMS deviation [mm]", "max [mm]", "at target [mm]",
+                       "peak current / i_max [A]", "validator passed"], rows))
+    out.append(f"<pre>{esc(closed.table())}</pre>")
+    if closed.gain_margin is not None:
+        out.append('<img src="closed_loop_gain_margin.png" '
+                   'alt="stable inner-gain scales along the path, per-joint design">')
+    if arm is not None and arm_closed is not None:
+        out += [f"<pre>{esc(arm_closed.table())}</pre>",
+                '<img src="closed_loop_arm_gain_margin.png" '
+                'alt="stable inner-gain scales along the path, arm design">',
+                "<h3>The arm design's verification</h3>",
+                f"<pre>{esc(arm.table())}</pre>",
+                '<img src="arm_design.png" alt="arm design against per-joint design">']
+    return out
 
 
 def _trajectory_html(data: ReportData) -> str:
@@ -428,45 +519,7 @@ def _trajectory_html(data: ReportData) -> str:
     if not t:
         return ""
     esc = html.escape
-    closed = t.get("closed_loop")
-    closed_html = []
-    if closed is not None:
-        closed_html = [
-            "<h3>The optimal plan followed in closed loop</h3>",
-            "<p>The elastic-aware plan's joint path as the reference of the six-joint cascade "
-            "(section 8: inner loops synthesised joint by joint, B.13 outer gains) on the "
-            "validator's model. The closed loop is also linearised at poses along the path "
-            "(the validator's sampled loop without limits and quantisation, the drive "
-            "sliding without friction: <code>cdhr validate --modes</code>), which gives the "
-            "range of a common scale of the inner gains that is stable at every pose.</p>",
-            f"<pre>{esc(closed.table())}</pre>"]
-        margin = closed.gain_margin
-        if margin is not None:
-            closed_html.append('<img src="closed_loop_gain_margin.png" '
-                               'alt="stable inner-gain scales along the path">')
-        scaled = t.get("closed_loop_scaled")
-        if margin is not None and not margin.stable_as_designed:
-            closed_html.append(
-                "<p>The inner loops, each synthesised on its own joint with the link side "
-                "fixed (chapter 3), are not stable together on this arm: they destabilise a "
-                "mode of the coupled structure, and the run above is that oscillation, held "
-                "by the voltage and current limits (see the saturation times of "
-                "<code>cdhr plan --closed-loop</code>).</p>")
-        if scaled is not None:
-            k, run, table31 = scaled
-            closed_html += [
-                f"<p>The same cascade with every inner gain scaled by {k:g} (inside the "
-                "stable range):</p>", f"<pre>{esc(run.table())}</pre>"]
-            failing = {j: f for j, f in table31.items() if f}
-            if failing:
-                closed_html.append(
-                    "<p>Scaled so, the inner loops no longer meet Table 3.1 on their own "
-                    "joint plants (" + "; ".join(
-                        f"J{j}: {', '.join(f)}" for j, f in sorted(failing.items())) +
-                    "): on this arm the per-joint requirements and the stability of the "
-                    "coupled arm in its extended poses conflict. Scaling is the linear "
-                    "analysis's diagnosis, not a design; an inner-loop synthesis on the "
-                    "coupled plant is not in this toolkit.</p>")
+    closed_html = _closed_loop_html(t)
     return "\n".join([
         "<h2>9. Inspection trajectory (section 1.2.2)</h2>",
         "<p>The built-in <code>manhole_inspection</code> scenario (assumed coordinates, "

@@ -301,13 +301,17 @@ class _Problem:
             out.append(jac)
         return out
 
-    def coupled(self, x, grad: bool):
-        key = ("c", x.tobytes(), grad)
+    def _memo(self, fn, x, grad: bool):
+        """SLSQP asks for a constraint's values and its Jacobian at the same x apart."""
+        key = (fn.__name__, x.tobytes(), grad)
         if key not in self._cache:
             if len(self._cache) > 8:
                 self._cache.clear()
-            self._cache[key] = self._coupled(x, grad)
+            self._cache[key] = fn(x, grad)
         return self._cache[key]
+
+    def coupled(self, x, grad: bool):
+        return self._memo(self._coupled, x, grad)
 
     def _coupled(self, x, grad: bool):
         th = self.theta(x)
@@ -368,12 +372,7 @@ class _Problem:
                          else 10.0 for c in v.checks])
 
     def requirements(self, x, grad: bool):
-        key = ("r", x.tobytes(), grad)
-        if key not in self._cache:
-            if len(self._cache) > 8:
-                self._cache.clear()
-            self._cache[key] = self._requirements(x, grad)
-        return self._cache[key]
+        return self._memo(self._requirements, x, grad)
 
     def _requirements(self, x, grad: bool):
         th = self.theta(x)

@@ -77,6 +77,36 @@ class PDGravity:
                      + 0.5 * e @ self.K_P @ e)
 
 
+def stiffness_for(force_error_N: float, position_error_rad: float, margin: float = 2.0
+                  ) -> float:
+    """The outer stiffness K_P [N/rad] of 3.16 as printed (u = dF) that turns the force
+    error the inner loop is allowed into at most 1/``margin`` of the position error
+    allowed: K_P = margin e_dF / e_q.
+
+    In the printed reading a steady force error e_dF [N] of the inner loop (the
+    screw-nut friction the feed-forward misses, mostly) leaves the joint e_q = e_dF / K_P
+    [rad] from its reference; B.13's 225 N/rad turns the rig's ~2.8 N into 1.2e-2 rad
+    (measured), six times Table 3.2's constant-velocity error.  With Table 3.2's
+    experimental column (10 N, 2e-3 rad) and ``margin`` 2: 10^4 N/rad.
+    """
+    for name, v in (("force_error_N", force_error_N), ("position_error_rad",
+                                                       position_error_rad),
+                    ("margin", margin)):
+        if not (np.isfinite(v) and v > 0):
+            raise GainError(f"{name}: expected a positive number, got {v!r}")
+    return float(margin * force_error_N / position_error_rad)
+
+
+def outer_gains(n: int, force_error_N: float = 10.0, position_error_rad: float = 2e-3,
+                margin: float = 2.0) -> PDGravity:
+    """Diagonal outer gains of 3.16 as printed: K_P from :func:`stiffness_for` [N/rad],
+    K_D = sqrt(2 K_P) [N s/m] (B.13's own ratio, 21.21 = sqrt(2 x 225)).  Whether the
+    cascade is stable with them on the coupled arm is the arm design's verification
+    (:mod:`cdhr_design.validation.arm`), not assumed here."""
+    kp = stiffness_for(force_error_N, position_error_rad, margin)
+    return PDGravity.diagonal(kp, float(np.sqrt(2.0 * kp)), n)
+
+
 def outer_loop_component(gains: PDGravity, chain: Chain, jacobian, *,
                          name: str = "outer") -> Component:
     """The law as an ideal force source on the cable anchors, driven by the chain's

@@ -21,7 +21,7 @@ from ..params import Robot, load_robot
 from ..synthesis.arm import ArmDesign, optimise_arm, requirement_table
 from ..synthesis.requirements import Requirements
 from .coupled import CoupledModels, coupled_models
-from .design import B13, CascadeDesign, InnerController, joint_numbers, synthesised_design
+from .design import CascadeDesign, InnerController, joint_numbers, synthesised_design
 from .stability import GainMargin
 
 __all__ = ["ArmDesignResult", "CoupledVerification", "DAMPING_RANGE", "arm_design",
@@ -164,8 +164,22 @@ class CoupledVerification:
 def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=None, *,
                          damping_required: float = DAMPING_REQUIRED,
                          scale_required: float = SCALE_REQUIRED) -> CoupledVerification:
-    """The coupled closed loop of ``design``'s inner controllers on every model."""
+    """The coupled closed loop of ``design``'s inner controllers on every model.
+
+    Raises
+    ------
+    ValueError
+        If the models were linearised for another control law (outer gains, reading,
+        feed-forward, pulleys): the inner controllers are all that may differ.
+    """
     from ..synthesis.arm import least_damping
+    from .coupled import law_key
+
+    key = law_key(design)
+    if any(m.law and m.law != key for m in models):
+        raise ValueError("coupled_verification: the models were linearised for another "
+                         "outer law (gains, reading, feed-forward or pulleys) than the "
+                         "design's; build them with coupled_models(design, ...)")
 
     labels = tuple(labels) if labels is not None else tuple(
         f"tau_d {m.cable_damping_time:g} s, q = [{', '.join(f'{v:.2f}' for v in m.q)}]"
@@ -192,6 +206,8 @@ class ArmDesignResult:
     coupled, coupled_per_joint : the coupled closed loop of the arm design and of the
         per-joint start on every model (order: tau_d x poses)
     time_s : wall time [s]
+    check : (check poses (K, n) [rad], least damping per check model (tau_d x poses))
+        of the final design, or None when no joint limits were given
     """
 
     design: CascadeDesign
@@ -202,6 +218,7 @@ class ArmDesignResult:
     coupled: CoupledVerification
     coupled_per_joint: CoupledVerification
     time_s: float = 0.0
+    check: tuple | None = None
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -240,6 +257,9 @@ class ArmDesignResult:
             out += [f"J{j} {c.name} {c.achieved:.4g} {c.unit} (required {c.required:.4g})"
                     for c in v.checks if not c.passed]
         out += list(self.coupled.failing)
+        if self.check is not None and np.min(self.check[1]) < self.damping_required:
+            out.append(f"coupled damping {np.min(self.check[1]):+.4f} at a check pose "
+                       f"between the design poses (required {self.damping_required:g})")
         return tuple(out)
 
     @property
@@ -271,6 +291,10 @@ class ArmDesignResult:
                  f"per-joint design (start): least damping "
                  f"{self.coupled_per_joint.damping.min():+.4f}, stable scales "
                  f"{plo:.3g}-{phi:.3g}",
+                 *([] if self.check is None else [
+                     f"check poses between the design poses: {len(self.check[0])} x "
+                     f"{len(self.check[1]) // max(len(self.check[0]), 1)} tau_d, least "
+                     f"damping {np.min(self.check[1]):.4f}"]),
                  f"optimiser: {syn.detail}; {syn.time_s:.1f} s",
                  "PASSED" if self.passed else "NOT MET: " + "; ".join(self.failing)]
         return "\n".join(rows)
@@ -326,6 +350,8 @@ class ArmDesignResult:
                     "least_damping": float(self.coupled_per_joint.damping.min()),
                     "stable_inner_gain_scales": list(self.margin_per_joint.interval),
                     "failing": list(self.coupled_per_joint.failing)}},
+            "check": None if self.check is None else {
+                "poses": len(self.check[0]), "least_damping": float(np.min(self.check[1]))},
             "optimiser": self.synthesis.detail, "time_s": self.time_s}
 
     def plot(self, path=None):
@@ -337,9 +363,10 @@ class ArmDesignResult:
 
 
 def arm_design(robot: Robot | str, poses, *, damping_range=DAMPING_RANGE,
-               requirements: Requirements | None = None, kp: float = B13[0],
-               kd: float = B13[1], synthesis: str = "riccati", max_iter: int = 40,
-               per_joint: CascadeDesign | None = None, progress=None) -> ArmDesignResult:
+               requirements: Requirements | None = None, kp: float | None = None,
+               kd: float | None = None, synthesis: str = "riccati", max_iter: int = 40,
+               per_joint: CascadeDesign | None = None, q_limits=None, n_check: int = 32,
+               refine_rounds: int = 2, progress=None) -> ArmDesignResult:
     """Design the six (n) decentralised inner loops for the coupled arm.
 
     Parameters
@@ -348,11 +375,20 @@ def arm_design(robot: Robot | str, poses, *, damping_range=DAMPING_RANGE,
     poses : (K, n) design poses [rad] (:func:`design_poses`)
     damping_range : (low, high) cable structural damping tau_d [s]; both ends are models
     requirements : Table 3.1 (default)
-    kp, kd : outer gains (B.13 as printed, 3.16's cable reading)
+    kp, kd : outer gains in 3.16's printed reading [N/rad, N s/m]; default
+        :func:`~cdhr_design.synthesis.outer.outer_gains` for the validator's default
+        requirements (K_P = 2 x 10 N / 2e-3 rad = 1e4 N/rad, K_D = sqrt(2 K_P)); B.13 as
+        printed is 225, 21.21
     synthesis : H-infinity path of the per-joint starting designs (the certified Riccati
         path by default: the start only, the optimiser reshapes it)
     max_iter : optimiser iterations
     per_joint : the per-joint cascade to start from (default: synthesised here)
+    q_limits : (q_min, q_max) joint limits [rad]; with them the design is checked on
+        ``n_check`` further poses spread over the limits (scrambled Halton, another
+        sequence than :func:`design_poses`'), and up to ``refine_rounds`` times the (at
+        most 4) worst check poses below the damping target join the design poses and the
+        optimisation continues from its last result: the design poses are a sample, the
+        check poses test what lies between them
     progress : optional ``progress(message)`` callable
 
     Returns
@@ -373,6 +409,15 @@ def arm_design(robot: Robot | str, poses, *, damping_range=DAMPING_RANGE,
     say(f"per-joint designs of {', '.join(f'J{j}' for j in nums)} (chapter 3) ...")
     designs = {j: design_inner_loop(robot, j, requirements=req, robust=False,
                                     method=synthesis) for j in nums}
+    if kp is None or kd is None:
+        from ..synthesis.outer import outer_gains
+        from .validate import ValidationRequirements
+
+        vr = ValidationRequirements()
+        rule = outer_gains(robot.n_joints, vr.force_error_constant_N,
+                           vr.position_error_constant_rad)
+        kp = rule.K_P[0, 0] if kp is None else kp
+        kd = rule.K_D[0, 0] if kd is None else kd
     start = per_joint or synthesised_design(robot, kp=kp, kd=kd, designs=designs)
     taus = (lo,) if hi == lo else (lo, hi)
     say(f"coupled arm linearised at {len(poses)} poses x {len(taus)} cable dampings ...")
@@ -383,16 +428,54 @@ def arm_design(robot: Robot | str, poses, *, damping_range=DAMPING_RANGE,
         say(f"  iteration {it}/{total}: Table 3.1 relaxation {relax:+.3f}, least coupled "
             f"damping {zeta:+.4f}")
 
-    syn = optimise_arm([designs[j].reduced for j in nums],
-                       [designs[j].plants.loop for j in nums], models.models,
+    plants = [designs[j].plants.loop for j in nums]
+    syn = optimise_arm([designs[j].reduced for j in nums], plants, models.models,
                        requirements=req, rate=start.rate, max_iter=max_iter,
                        labels=labels, progress=report)
+    check = None
+    if q_limits is not None and n_check > 0:
+        from scipy.stats import qmc
+
+        q_lo, q_hi = (np.asarray(v, float) for v in q_limits)
+        u = qmc.Halton(d=q_lo.size, scramble=True, seed=12345).random(int(n_check))
+        check_poses = q_lo + u * (q_hi - q_lo)
+        say(f"checking {len(check_poses)} poses between the design poses ...")
+        check_models = coupled_models(start, check_poses, cable_damping_times=taus)
+        for _round in range(int(refine_rounds) + 1):
+            from ..synthesis.arm import least_damping
+
+            inner = [(a, b, c, d) for a, b, c, d in syn.discrete]
+            zeta = np.array([least_damping(m.closed_loop(inner), 1.0 / start.rate)
+                             for m in check_models])
+            bad = np.flatnonzero(zeta < syn.damping_required)
+            say(f"  check poses: least damping {zeta.min():+.4f}; {bad.size} below the "
+                f"target {syn.damping_required:g}")
+            if bad.size == 0 or _round == refine_rounds:
+                break
+            worst = bad[np.argsort(zeta[bad])][:4]
+            add = np.unique(np.array([check_models.models[k].q for k in worst]), axis=0)
+            poses = np.vstack([poses, add])
+            new = coupled_models(start, add, cable_damping_times=taus)
+            # keep the tau_d x poses order of the labels
+            per_tau = len(models.models) // len(taus)
+            merged = []
+            for t_idx in range(len(taus)):
+                merged += list(models.models[t_idx * per_tau:(t_idx + 1) * per_tau])
+                merged += list(new.models[t_idx * len(add):(t_idx + 1) * len(add)])
+            models = CoupledModels(tuple(merged))
+            labels = tuple(f"tau_d {t:g} s, pose {k + 1}" for t in taus
+                           for k in range(len(poses)))
+            say(f"refining with {len(add)} more design poses ({len(poses)} in all) ...")
+            syn = optimise_arm(list(syn.controllers), plants, models.models,
+                               requirements=req, rate=start.rate, max_iter=max_iter,
+                               labels=labels, progress=report, extra_blocks=0)
+        check = (check_poses, zeta)
     inner = tuple(InnerController(j, *d, 1.0 / start.rate, source=f"arm design J{j}")
                   for j, d in zip(nums, syn.discrete, strict=True))
     design = start.with_(inner=inner)
     say("verifying the coupled closed loop of both designs ...")
     return ArmDesignResult(design=design, per_joint=start, synthesis=syn, poses=poses,
-                           damping_range=(lo, hi),
+                           damping_range=(lo, hi), check=check,
                            coupled=coupled_verification(design, models, labels),
                            coupled_per_joint=coupled_verification(start, models, labels),
                            time_s=time.perf_counter() - t0)

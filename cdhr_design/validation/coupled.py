@@ -39,7 +39,7 @@ from ..params.schema import Robot
 from .design import CascadeDesign, InnerController, joint_numbers
 from .stability import LINEARISED_HARDWARE
 
-__all__ = ["CoupledModel", "CoupledModels", "coupled_models"]
+__all__ = ["CoupledModel", "CoupledModels", "coupled_models", "interaction_bound", "law_key"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +59,8 @@ class CoupledModel:
     scale : (n,) motor torque per unit of inner-controller output [N m per per mille]
     dt : sample time [s]
     state_names : the plant's state names
+    law : key of the control law linearised (outer gains and reading, feed-forward and
+        gravity switches, pulleys): :func:`law_key`
     """
 
     q: np.ndarray
@@ -74,6 +76,7 @@ class CoupledModel:
     scale: np.ndarray
     dt: float
     state_names: tuple[str, ...]
+    law: str = ""
 
     @property
     def n(self) -> int:
@@ -132,6 +135,23 @@ class CoupledModel:
     def spectral_radius(self, inner) -> float:
         """max |lambda| of :meth:`closed_loop` [-] (< 1: stable)."""
         return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop(inner)))))
+
+
+def law_key(design: CascadeDesign) -> str:
+    """What of a design enters E, E_p, F, F_p (everything but the inner controllers), as
+    a short hash: models built for one law must not be used with another's."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for m in (design.outer.K_P, design.outer.K_D):
+        h.update(np.ascontiguousarray(m, float).tobytes())
+    h.update(repr((design.outer_reading, design.gravity_compensation,
+                   design.friction_feedforward, design.velocity_feedforward, design.rate,
+                   design.robot.name)).encode())
+    for j, (theta, torque) in sorted(design.pulleys.items()):
+        h.update(f"{j}".encode() + np.asarray(theta, float).tobytes() +
+                 np.asarray(torque, float).tobytes())
+    return h.hexdigest()[:16]
 
 
 def _abcd(c) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -220,6 +240,7 @@ def coupled_models(design: CascadeDesign, poses, *, plants: tuple[Robot, ...] | 
     out = []
     total = len(plants) * len(cable_damping_times) * len(poses)
     law = ctrl = None
+    key = law_key(design)
     pulleys = design.pulley_tables() or None
     for plant in plants:
         if plant.n_joints != n:
@@ -249,7 +270,7 @@ def coupled_models(design: CascadeDesign, poses, *, plants: tuple[Robot, ...] | 
                     q=q.copy(), cable_damping_time=float(tau_d), plant=plant.name,
                     A=phi[:nx, :nx], B=phi[:nx, nx:], E=e_x, E_p=e_p, F=f_x, F_p=f_p,
                     C_q=c_q, scale=np.asarray(ctrl.scale, float).copy(), dt=dt,
-                    state_names=tuple(names)))
+                    state_names=tuple(names), law=key))
                 if progress is not None:
                     progress(len(out), total)
     return CoupledModels(tuple(out))
@@ -258,3 +279,43 @@ def coupled_models(design: CascadeDesign, poses, *, plants: tuple[Robot, ...] | 
 def joint_labels(design: CascadeDesign) -> tuple[str, ...]:
     """J1..Jn (J5, J6 on the rig)."""
     return tuple(f"J{j}" for j in joint_numbers(design.robot))
+
+
+def interaction_bound(models: CoupledModels, held, frequencies) -> np.ndarray:
+    """The relative interaction of the coupled plant against the held-joint plants, as the
+    small-gain bound a per-joint design would have to respect: at each frequency the
+    largest over the models of rho(|E(e^{jwT})|), E = (G - G_d) G_d^-1, G the coupled plant
+    from the controller outputs u [per mille] to the force errors e [N] (with the
+    previous-angle memory, :meth:`CoupledModel.open_loop`), G_d = diag(-P_i) the held-joint
+    loops P_i (command -> dF, continuous, zero-order-hold sampled here).  The Perron root
+    of |E| bounds the structured singular value of E for a diagonal uncertainty, so the
+    decentralised loops are stable if |T_i(jw)| < 1 / rho(|E|) at every w (Grosdidier and
+    Morari's interaction measure); where the bound exceeds 1 at a frequency the loops must
+    pass, no per-joint design with it as a weight exists.
+
+    Parameters
+    ----------
+    models : the coupled models
+    held : per joint, the continuous held-joint loop P_i (python-control)
+    frequencies : (F,) [rad/s], below the Nyquist frequency
+
+    Returns
+    -------
+    ndarray (F,) [-]
+    """
+    import control
+
+    w = np.asarray(frequencies, float)
+    dt = models.models[0].dt
+    z = np.exp(1j * w * dt)
+    g_d = np.array([-np.ravel(control.sample_system(control.ss(p), dt, method="zoh")
+                              .frequency_response(w, squeeze=False).complex) for p in held])
+    out = np.zeros(w.size)
+    for m in models:
+        phi, gamma, h = m.open_loop()
+        eye = np.eye(phi.shape[0])
+        for k, zk in enumerate(z):
+            g = h @ np.linalg.solve(zk * eye - phi, gamma)
+            e = (g - np.diag(g_d[:, k])) / g_d[None, :, k]
+            out[k] = max(out[k], float(np.max(np.abs(np.linalg.eigvals(np.abs(e))))))
+    return out

@@ -193,6 +193,25 @@ def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 ENGINES = ("rodas3", "cvodes")
+#: the most RODAS3 steps per period a run is refined to (see :func:`current_allowance`)
+MAX_SUBSTEPS = 48
+
+
+def current_allowance(plant: Robot) -> np.ndarray:
+    """The largest motor current a run may show [A], per joint: the driver's limit i_max
+    (Table A.4) times 1 + the overshoot of its PI current loop
+    (:func:`~cdhr_design.models.actuator.current_loop_overshoot`, zero for Table A.4's
+    gains), plus 1 % for the integration.  A fixed-step run whose current exceeds it is
+    integrated again with four times the steps per period (up to ``MAX_SUBSTEPS``): a
+    torque-mode driver holds its current limit, and a current beyond it is the fixed step
+    stepping over the driver's voltage saturation (measured on the rig with 3 x the inner
+    gains: 27 A with 3 steps per period, 5.2 A with 12 and with CVODES)."""
+    from ..models.actuator import current_loop_overshoot
+
+    m, d = plant.motor, plant.driver
+    n = plant.n_joints
+    os_ = current_loop_overshoot(m.resistance, m.inductance, d.kp, d.ki) * np.ones(n)
+    return np.asarray(d.current_max, float) * np.ones(n) * (1.0 + os_) * 1.01
 
 _MODELS: dict[bytes, object] = {}
 _MATERIAL = ("cable_material.K1", "cable_material.c2", "cable_material.K3",
@@ -266,7 +285,8 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
         RODAS3 with ``substeps`` steps per control period
         (:func:`~cdhr_design.simulation.sampled.simulate_sampled`); ``"cvodes"``: CVODES
         restarted at every sample with ``rtol``/``atol`` (the reference, ~10x slower)
-    substeps : RODAS3 steps per 5 ms control period
+    substeps : RODAS3 steps per 5 ms control period (raised, and said in the notes, when
+        the run's current exceeds :func:`current_allowance`)
     rtol, atol : CVODES tolerances
     compile_c : JIT-compile the run (rodas3: ~4 s once per process and plant structure,
         then ~10x faster runs -- for sweeps; cvodes: the integrator)
@@ -305,16 +325,31 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
     ctrl = _controller(design, hw)
     ctrl.hold(tau0 / ctrl.scale)
     recorded = ["chain.q", "cables.dF", "actuator.current", "actuator.voltage", "chain.ee"]
+    refined = ""
     try:
         if engine == "rodas3":
             steps = max(1, int(round(trajectory.duration * design.rate)))
             t_k = np.arange(steps) / design.rate
-            run = simulate_sampled(
-                system, ctrl.function, trajectory.duration, x0=x0, z0=ctrl.initial_state,
-                references=trajectory.samples(t_k),
-                exogenous=ctrl.noise(steps), measurements=ctrl.measurements,
-                rate=design.rate, substeps=substeps, outputs=recorded, progress=progress,
-                parameters=pvals, compile_c=compile_c)
+            noise = ctrl.noise(steps)
+            i_lim = current_allowance(plant)
+            while True:
+                run = simulate_sampled(
+                    system, ctrl.function, trajectory.duration, x0=x0,
+                    z0=ctrl.initial_state, references=trajectory.samples(t_k),
+                    exogenous=noise, measurements=ctrl.measurements,
+                    rate=design.rate, substeps=substeps, outputs=recorded,
+                    progress=progress, parameters=pvals, compile_c=compile_c)
+                peak = np.max(np.abs(run.result.outputs["actuator.current"]), axis=0)
+                over = peak > i_lim
+                if not over.any() or substeps >= MAX_SUBSTEPS:
+                    break
+                # the driver's saturation fell inside a fixed step: the linearly implicit
+                # step follows the clipped (open) loop to (V_max - e) / R across it
+                refined = (f"re-integrated with {4 * substeps} RODAS3 steps per period: "
+                           f"with {substeps} the current reached {peak.max():.3g} A against "
+                           f"the driver's limit {float(np.max(i_lim)):.3g} A (the driver's "
+                           "voltage saturation fell inside a step)")
+                substeps *= 4
             res = run.result
             ctrl.record(t_k, run.logs)
         else:
@@ -384,7 +419,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
              f"{design.velocity_feedforward}; gravity compensation "
              f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}",
              f"engine: {engine}" + (f" ({substeps} steps per period)" if engine == "rodas3"
-                                    else f" (rtol {rtol:g})"))
+                                    else f" (rtol {rtol:g})")) + ((refined,) if refined else ())
     return ValidationReport(metrics=tuple(metrics), t=t, q=q, q_ref=q_ref, dF=dF,
                             dF_ref=hist["dF_ref"], current=cur, voltage=volt,
                             phases=phases, joint_names=names, hardware=hw.describe(),

@@ -22,8 +22,8 @@ from cdhr_design.validation.design import (
 
 
 @pytest.mark.parametrize("argv, message", [
-    ([], "give --scenario NAME|FILE or --poses FILE"),
-    (["--scenario", "manhole_inspection", "--poses", "p.csv"], "(one)"),
+    (["--scenario", "manhole_inspection", "--poses", "p.csv"], "not both"),
+    (["--robot", "two_link_rig", "--poses", "p.csv"], "header 'q1,q2,q3,q4,q5,q6'; expected q1,q2"),
     (["--poses", "p.csv", "--damping-range", "1e-2", "1e-3"], "expected 0 <= LOW <= HIGH"),
 ])
 def test_synth_arm_refuses_bad_arguments_in_one_line(tmp_path, capsys, monkeypatch, argv,

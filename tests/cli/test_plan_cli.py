@@ -8,26 +8,19 @@ import json
 from cdhr_design.cli import main
 
 
-def test_plan_example_with_optimise_and_closed_loop(tmp_path, capsys):
-    """The optimal plan, re-simulated open loop and followed by the six-joint cascade:
-    both deviations reported, the closed-loop one with the validator's verdict."""
+def test_plan_example_with_optimise(tmp_path, capsys):
+    """The optimal plan, re-simulated open loop (the closed-loop replay of the manhole
+    plan with the arm design is tests/validation/test_arm_design.py's)."""
     out, js = tmp_path / "plan.csv", tmp_path / "plan.json"
     rc = main(["plan", "--example", "manhole_inspection", "--dt", "0.02", "--optimise",
-               "--intervals", "20", "--closed-loop", "--out", str(out), "--json", str(js)])
+               "--intervals", "20", "--out", str(out), "--json", str(js)])
     assert rc == 0
     doc = json.loads(js.read_text())
-    assert set(doc) == {"kinematic", "optimal", "closed_loop"}
-    cl = doc["closed_loop"]
-    assert 0 < cl["rms_deviation_m"] <= cl["max_deviation_m"] < 3.0    # within the reach
-    assert cl["time_scale"] >= 1.0 and "passed" in cl["validation"]
-    lin = cl["linearised"]
-    lo, hi = lin["stable_inner_gain_scales"]
-    assert lin["poses"] == 11 and lin["stable_as_designed"] == (lo < 1.0 < hi)
+    assert set(doc) == {"kinematic", "optimal"}
     assert out.stat().st_size > 0
     text = capsys.readouterr().out
     assert "all checks passed: yes" in text and "Solve_Succeeded" in text
-    assert "open loop on the full model" in text and "closed loop (OCP plan" in text
-    assert "linearised along the path: inner gains" in text
+    assert "open loop on the full model" in text
 
 
 def test_plan_unreachable_checkpoint_is_one_line_and_writes_nothing(tmp_path, capsys):

@@ -107,6 +107,7 @@ def test_ch3_cascade_table_3_2_side_by_side(capsys):
     assert "Table 3.2" in out and "outside a factor of two" in out
     for entry in res["outside"]:
         assert entry in out
+    assert res["arm_report"].passed and "experiment" in out and "PASSED" in out
 
 
 def test_ch4_pulley_in_the_loop(capsys):

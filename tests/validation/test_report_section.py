@@ -25,3 +25,7 @@ def test_validation_section_computes_and_renders():
     page = _validation_html(SimpleNamespace(validation=v))
     assert "Closed loop over the parameter uncertainty" in page
     assert "robustness_closed_loop.png" in page and "pass rate" in page
+    # the rig's arm design passes the validator where B.13 as printed does not
+    assert v["arm"].passed and v["arm_nominal"].passed and not nom.passed
+    assert "The same move with the arm-designed cascade" in page
+    assert "validation_rig_arm.png" in page

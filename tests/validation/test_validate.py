@@ -229,3 +229,42 @@ def test_symbolic_material_model_equals_the_numeric_one(design):
                            [shared.xdot])
     assert np.allclose(np.asarray(f_shared(x, u, values)).ravel(), numeric.rhs(x, u),
                        rtol=1e-12, atol=1e-12)
+
+
+def test_no_run_exceeds_the_drivers_current_limit():
+    """A torque-mode driver holds its current limit.  The rig with three times its inner
+    gains (unstable, saturating): with 3 RODAS3 steps per period the fixed step stepped
+    over the driver's voltage saturation and showed 27 A against 8.32 A; the validator
+    now integrates such a run again with more steps, and the peak current is within the
+    limit plus the current loop's overshoot (zero for Table A.4's gains) and agrees with
+    CVODES within 5 %."""
+    from cdhr_design.validation.validate import current_allowance
+
+    d = synthesised_design("two_link_rig", synthesis="riccati")
+    bad = d.with_(inner=tuple(c.scaled(3.0) for c in d.inner))
+    move = JointTrajectory(np.zeros(2), np.full(2, 0.05), 0.02, 0.01, hold=0.5, rest=2.0,
+                           settle_window=0.5)
+    fixed = validate(bad, move)
+    ref = validate(bad, move, engine="cvodes")
+    allowed = current_allowance(bad.robot)
+    peak = np.abs(fixed.current).max(axis=0)
+    assert np.all(peak <= allowed)
+    assert any("re-integrated with 12 RODAS3 steps" in n for n in fixed.notes)
+    np.testing.assert_allclose(peak, np.abs(ref.current).max(axis=0), rtol=0.05)
+
+
+def test_current_loop_overshoot_against_python_control():
+    """The PI current loop's step overshoot equals python-control's step_info on the
+    same loop (an underdamped set of gains; Table A.4's loop does not overshoot)."""
+    import control
+
+    from cdhr_design.models.actuator import current_loop_overshoot
+
+    r, l_, kp, ki = 1.0, 1e-3, 0.5, 2e5
+    tf = control.tf([kp, ki], [l_, r + kp, ki])
+    ref = control.step_info(tf, T=np.linspace(0.0, 0.01, 100001))["Overshoot"] / 100.0
+    assert ref > 0.1
+    assert current_loop_overshoot(r, l_, kp, ki)[0] == pytest.approx(ref, rel=1e-3)
+    robot = load_robot("two_link_rig")
+    m, dr = robot.motor, robot.driver
+    assert np.all(current_loop_overshoot(m.resistance, m.inductance, dr.kp, dr.ki) == 0.0)
