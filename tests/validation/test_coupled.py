@@ -55,3 +55,20 @@ def test_bad_input_named(design):
     models = coupled_models(design, POSES[:1])
     with pytest.raises(ValueError, match="1 inner controllers for 2 joints"):
         models.models[0].closed_loop(design.inner[:1])
+
+
+def test_interaction_bound_limits(design):
+    """The small-gain interaction bound on the rig: far below the loops' band the joint
+    is held by the outer law, not by a fixture, so the coupled plant is finite where the
+    held-joint plant integrates (the creep pole): E -> -1, rho(|E|) -> 1 within 2 %; near
+    the link modes the coupling exceeds 1, the reason a per-joint small-gain design is
+    infeasible (studies/ch3_arm_design.py)."""
+    from cdhr_design.synthesis.plant import joint_plants
+    from cdhr_design.validation.coupled import interaction_bound
+
+    models = coupled_models(design, POSES[:1], cable_damping_times=(5e-4,))
+    held = [joint_plants(design.robot, j).loop for j in (5, 6)]
+    w = np.array([1e-4, 1e-3])
+    np.testing.assert_allclose(interaction_bound(models, held, w), 1.0, atol=0.02)
+    band = interaction_bound(models, held, np.linspace(2.0, 60.0, 200))
+    assert band.max() > 1.5
