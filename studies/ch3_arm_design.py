@@ -90,5 +90,42 @@ def run(out_dir=None) -> dict:
     return {"arm": res, "per_joint": v1, "scaled": (k, v2, unmet), "bound": (w, bound)}
 
 
+def box_robustness(res, path_poses, n: int = 200, replays: int = 200, seed: int = 0,
+                   workers: int | None = None) -> dict:
+    """The arm design ``res`` over the Table A.2 box: ``n`` sampled cable-parameter sets,
+    the coupled closed loop at the path poses at the low end of the damping range (the
+    critical one), stable share and least damping; and the manhole plan followed in
+    closed loop on ``replays`` of them (the validator's metrics, pass rate)."""
+    from functools import partial
+
+    from cdhr_design.trajectory.closed_loop import joint_path
+    from cdhr_design.trajectory.ocp import drive_time_scale, tracking_reference
+    from cdhr_design.validation.robustness import robustness, sample_robots
+    from cdhr_design.validation.trajectory import PathTrajectory
+    from cdhr_design.validation.validate import validation_sample
+
+    robot = res.design.robot
+    plants = sample_robots(robot, n, seed)
+    models = coupled_models(res.design, path_poses, plants=plants,
+                            cable_damping_times=(DAMPING_RANGE[0],))
+    check = coupled_verification(res.design, models, gain_margin=False)
+    print(f"Table A.2 box, {n} plants x {len(path_poses)} path poses at tau_d "
+          f"{DAMPING_RANGE[0]:g} s: stable {100 * check.stable_fraction:.1f} %, least "
+          f"damping {check.damping.min():+.4f} (required {check.damping_required:g}: "
+          f"{100 * np.mean(check.damping >= check.damping_required):.1f} % of the models)")
+    out = {"stable_fraction": check.stable_fraction, "least_damping": check.damping.min()}
+    if replays:
+        sc = load_scenario("manhole_inspection")
+        plan = plan_kinematic(sc, robot)
+        ref = tracking_reference(sc, plan)
+        t, q, qd, _, _, _ = joint_path(ref.time_scaled(drive_time_scale(ref)))
+        path = PathTrajectory(t, q, qd, hold=1.0, rest=3.0, settle_window=1.0)
+        fn = partial(validation_sample, design=res.design, trajectory=path, compile_c=True)
+        rob = robustness(robot, fn, replays, seed, workers=workers, progress=True)
+        print(rob.table())
+        out["replays"] = rob
+    return out
+
+
 if __name__ == "__main__":
     run(sys.argv[1] if len(sys.argv) > 1 else "studies/out/ch3")

@@ -131,13 +131,13 @@ class CoupledVerification:
     labels : per model, which one
     damping : (M,) least damping ratio of the oscillatory modes [-] (-1: a real mode
         outside the unit circle)
-    margin : the stable inner-gain scales per model
+    margin : the stable inner-gain scales per model (None: not computed)
     damping_required, scale_required : the acceptance [-]
     """
 
     labels: tuple[str, ...]
     damping: np.ndarray
-    margin: GainMargin
+    margin: GainMargin | None
     damping_required: float = DAMPING_REQUIRED
     scale_required: float = SCALE_REQUIRED
 
@@ -149,11 +149,17 @@ class CoupledVerification:
         if self.damping[k] < self.damping_required:
             out.append(f"coupled damping {self.damping[k]:+.4f} at {self.labels[k]} "
                        f"(required {self.damping_required:g})")
-        lo, hi = self.margin.interval
-        if not (lo < 1.0 <= hi and hi >= self.scale_required):
-            out.append(f"common inner-gain scale stable only in {lo:.3g}-{hi:.3g} at every "
-                       f"model (required 1 to {self.scale_required:g})")
+        if self.margin is not None:
+            lo, hi = self.margin.interval
+            if not (lo < 1.0 <= hi and hi >= self.scale_required):
+                out.append(f"common inner-gain scale stable only in {lo:.3g}-{hi:.3g} at "
+                           f"every model (required 1 to {self.scale_required:g})")
         return tuple(out)
+
+    @property
+    def stable_fraction(self) -> float:
+        """Share of the models whose closed loop is stable (least damping > 0) [-]."""
+        return float(np.mean(self.damping > 0))
 
     @property
     def passed(self) -> bool:
@@ -163,8 +169,11 @@ class CoupledVerification:
 
 def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=None, *,
                          damping_required: float = DAMPING_REQUIRED,
-                         scale_required: float = SCALE_REQUIRED) -> CoupledVerification:
-    """The coupled closed loop of ``design``'s inner controllers on every model.
+                         scale_required: float = SCALE_REQUIRED,
+                         gain_margin: bool = True) -> CoupledVerification:
+    """The coupled closed loop of ``design``'s inner controllers on every model (and, with
+    ``gain_margin``, the stable range of the common inner-gain scale on each: the costly
+    part, about 40 eigenvalue problems a model).
 
     Raises
     ------
@@ -186,8 +195,8 @@ def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=No
         for m in models)
     dt = 1.0 / design.rate
     damping = np.array([least_damping(m.closed_loop(design.inner), dt) for m in models])
-    return CoupledVerification(labels=labels, damping=damping,
-                               margin=coupled_gain_margin(models, design.inner),
+    margin = coupled_gain_margin(models, design.inner) if gain_margin else None
+    return CoupledVerification(labels=labels, damping=damping, margin=margin,
                                damping_required=damping_required,
                                scale_required=scale_required)
 

@@ -118,6 +118,9 @@ def test_known_bad_designs_fail_naming_the_requirement(setting):
     bad = coupled_verification(tenfold, models)
     assert not bad.passed
     assert any("inner-gain scale" in f or "coupled damping" in f for f in bad.failing)
+    quick = coupled_verification(tenfold, models, gain_margin=False)
+    assert quick.margin is None and quick.stable_fraction < 1.0
+    np.testing.assert_array_equal(quick.damping, bad.damping)
     assert "per_joint_start" in res.to_dict()["verification"]
 
 
