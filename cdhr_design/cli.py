@@ -455,44 +455,23 @@ def _run_setup(args, default_trajectory: str | None = None):
 def _design_from_args(args):
     """The cascade design of ``cdhr validate``/``robustness``: controller files or a
     fresh synthesis, the outer gains and the switches."""
-    from pathlib import Path
-
-    from .params import ParameterError, load_robot
+    from .params import load_robot
     from .synthesis.outer import PDGravity
-    from .validation.design import (
-        CascadeDesign,
-        load_inner_controllers,
-        load_outer_gains,
-        synthesised_design,
-    )
+    from .validation.design import design_from_files, synthesised_design
 
     robot = load_robot(args.robot)
-    kp, kd = args.outer_gains or (225.0, 21.21)
     switches = dict(gravity_compensation=not args.no_gravity_compensation,
-                    friction_feedforward=not args.no_friction_feedforward,
-                    outer_reading=args.outer_reading)
+                    friction_feedforward=not args.no_friction_feedforward)
     if not args.controllers:
-        design = synthesised_design(robot, kp=kp, kd=kd, **switches)
+        kp, kd = args.outer_gains or (225.0, 21.21)
+        design = synthesised_design(robot, kp=kp, kd=kd, outer_reading=args.outer_reading,
+                                    **switches)
     else:
-        files = []
-        for c in args.controllers:
-            path = Path(c)
-            if path.is_dir():
-                files += sorted(path.glob("*.json"))
-            elif path.exists():
-                files.append(path)
-            else:
-                raise ParameterError(f"--controllers {c}: no such file or directory")
-        inner = load_inner_controllers(files, robot)
-        outer = PDGravity.diagonal(kp, kd, robot.n_joints)
-        stored = [g for g in (load_outer_gains(f, robot) for f in files) if g is not None]
-        if stored and args.outer_gains is None:        # the design file's own outer loop
-            outer, switches["outer_reading"] = stored[0]
-        try:
-            design = CascadeDesign(robot=robot, inner=inner, outer=outer,
-                                   rate=args.rate, **switches)
-        except ValueError as exc:
-            raise ParameterError(f"--controllers: {exc}") from None
+        outer = (PDGravity.diagonal(*args.outer_gains, robot.n_joints)
+                 if args.outer_gains else None)     # None: the design file's own
+        design = design_from_files(args.controllers, robot, outer=outer,
+                                   outer_reading=args.outer_reading, rate=args.rate,
+                                   **switches)
     if args.inner_gain != 1.0:
         design = design.with_(inner=tuple(c.scaled(args.inner_gain) for c in design.inner))
     return design
@@ -632,19 +611,9 @@ def _cmd_plan(args) -> int:
 
         robot = load_robot(args.robot or scenario.robot)
         if args.controllers:
-            from .synthesis.outer import PDGravity
-            from .validation.design import CascadeDesign, load_inner_controllers, load_outer_gains
+            from .validation.design import design_from_files
 
-            inner = load_inner_controllers(args.controllers, robot)
-            stored = [g for g in (load_outer_gains(f, robot) for f in args.controllers)
-                      if g is not None]
-            outer, reading = stored[0] if stored else \
-                (PDGravity.diagonal(225.0, 21.21, robot.n_joints), "cable")
-            try:
-                design = CascadeDesign(robot=robot, inner=inner, outer=outer,
-                                       outer_reading=reading)
-            except ValueError as exc:
-                raise ParameterError(f"--controllers: {exc}") from None
+            design = design_from_files(args.controllers, robot)
             print(f"closed loop: the cascade of {', '.join(args.controllers)}", flush=True)
         else:
             print(f"closed loop: synthesising the cascade of {robot.name} "

@@ -47,7 +47,8 @@ def plot_arm_design(result, path=None):
     for j in range(1, len(result.labels) // max(n_pose, 1)):
         for ax in (ax1, ax2):
             ax.axvline(j * n_pose + 0.5, color="#555", lw=0.8)
-    taus = sorted({float(lbl.split()[1]) for lbl in result.labels})
+    lo, hi = result.damping_range
+    taus = (lo,) if lo == hi else (lo, hi)
     ax2.set_xlabel(f"design model: poses 1-{n_pose} at tau_d = "
                    f"{', then '.join(f'{t:g}' for t in taus)} s")
     ax2.legend(fontsize=8, loc="lower right", ncol=2)

@@ -44,7 +44,7 @@ validator's own period map (:func:`~cdhr_design.validation.stability.inner_gain_
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -219,7 +219,6 @@ class ArmDesign:
     detail : the optimiser's message and counts
     iterations : optimiser iterations
     time_s : wall time [s]
-    initial : ``margins`` of the starting design (the per-joint one)
     """
 
     structure: ModalController
@@ -235,7 +234,6 @@ class ArmDesign:
     detail: str
     iterations: int
     time_s: float
-    initial: tuple[ModelMargin, ...] = field(default_factory=tuple)
 
     @property
     def least_damping(self) -> float:
@@ -473,7 +471,6 @@ def optimise_arm(initial, plants, models, *, requirements: Requirements | None =
     plants = [control.ss(p) for p in plants]             # converted once, verified often
     prob = _Problem(st, theta0, models, plants, req, damping_min, scale_margin, dt, points)
     x0 = np.zeros(theta0.size + 1)
-    initial_margins = _margins(prob, x0, labels)
     cons = [{"type": "ineq", "fun": lambda x: prob.coupled(x, False)[0],
              "jac": lambda x: prob.coupled(x, True)[1]},
             {"type": "ineq", "fun": lambda x: prob.requirements(x, False)[0],
@@ -517,7 +514,7 @@ def optimise_arm(initial, plants, models, *, requirements: Requirements | None =
                      verification=ver, margins=margins, relaxation=float(relax),
                      damping_required=damping_min, scale_margin=scale_margin,
                      status=status, detail=detail, iterations=int(res.nit),
-                     time_s=time.perf_counter() - t0, initial=initial_margins)
+                     time_s=time.perf_counter() - t0)
 
 
 def requirement_table(design: ArmDesign, joints) -> str:

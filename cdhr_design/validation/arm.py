@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Robot, load_robot
-from ..synthesis.arm import ArmDesign, optimise_arm, requirement_table
+from ..synthesis.arm import ArmDesign, least_damping, optimise_arm, requirement_table
 from ..synthesis.requirements import Requirements
 from .coupled import CoupledModels, coupled_models
 from .design import CascadeDesign, InnerController, joint_numbers, synthesised_design
@@ -181,7 +181,6 @@ def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=No
         If the models were linearised for another control law (outer gains, reading,
         feed-forward, pulleys): the inner controllers are all that may differ.
     """
-    from ..synthesis.arm import least_damping
     from .coupled import law_key
 
     key = law_key(design)
@@ -451,8 +450,6 @@ def arm_design(robot: Robot | str, poses, *, damping_range=DAMPING_RANGE,
         say(f"checking {len(check_poses)} poses between the design poses ...")
         check_models = coupled_models(start, check_poses, cable_damping_times=taus)
         for _round in range(int(refine_rounds) + 1):
-            from ..synthesis.arm import least_damping
-
             inner = [(a, b, c, d) for a, b, c, d in syn.discrete]
             zeta = np.array([least_damping(m.closed_loop(inner), 1.0 / start.rate)
                              for m in check_models])

@@ -278,3 +278,37 @@ def load_outer_gains(path, robot: Robot) -> tuple[PDGravity, str] | None:
         return PDGravity(kp, kd), reading
     except ValueError as exc:
         raise ParameterError(f"{p}: outer: {exc}") from None
+
+
+def design_from_files(paths, robot: Robot, *, outer: PDGravity | None = None,
+                      outer_reading: str = "cable", **switches) -> CascadeDesign:
+    """The cascade of controller files (``cdhr synth inner --out`` per joint or one
+    ``cdhr synth arm --out``; directories give their ``*.json``): their inner loops, and
+    the outer gains ``outer`` [3.16 units of ``outer_reading``] if given, else those an
+    arm-design file stores (with its reading), else B.13 in ``outer_reading``.  ``switches`` go to :class:`CascadeDesign`.
+
+    Raises
+    ------
+    ParameterError
+        A missing path, a file that is not a controller file, or controllers that do not
+        make a design for ``robot`` (one line naming which).
+    """
+    files = []
+    for c in paths:
+        path = Path(c)
+        if path.is_dir():
+            files += sorted(path.glob("*.json"))
+        elif path.exists():
+            files.append(path)
+        else:
+            raise ParameterError(f"--controllers {c}: no such file or directory")
+    inner = load_inner_controllers(files, robot)
+    if outer is None:
+        stored = [g for g in (load_outer_gains(f, robot) for f in files) if g is not None]
+        outer, outer_reading = stored[0] if stored else \
+            (PDGravity.diagonal(*B13, robot.n_joints), outer_reading)
+    try:
+        return CascadeDesign(robot=robot, inner=inner, outer=outer,
+                             outer_reading=outer_reading, **switches)
+    except ValueError as exc:
+        raise ParameterError(f"--controllers: {exc}") from None
