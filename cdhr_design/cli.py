@@ -10,32 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-#: exit code of each error family, the first matching entry wins (as ``except`` clauses
-#: in this order would): (code, "module:Class", ...). The classes are looked up only in
-#: modules already imported, since an exception of a class never imported cannot have
-#: been raised; anything else is a bug and keeps its traceback.
-_EXIT_CODES: tuple[tuple[int, tuple[str, ...]], ...] = (
-    (2, ("cdhr_design.params.io:ParameterError",)),
-    (1, ("cdhr_design.pulley.convex:PulleyInfeasibleError",
-         "cdhr_design.pulley.export:PulleyExportError",
-         "cdhr_design.simulation.simulate:SimulationError",
-         "cdhr_design.models.system:EquilibriumError",
-         "cdhr_design.identification.fit:IdentificationError",
-         "cdhr_design.identification.logs:LogError",
-         "cdhr_design.synthesis.hinf:SynthesisError",
-         "cdhr_design.synthesis.outer:GainError")),
-)
-
-
-def _exit_code(exc: BaseException) -> int | None:
-    """Exit code of an error of the family (see ``_EXIT_CODES``), None for anything else."""
-    for code, names in _EXIT_CODES:
-        for name in names:
-            module, _, cls = name.partition(":")
-            found = getattr(sys.modules.get(module), cls, None)
-            if isinstance(found, type) and isinstance(exc, found):
-                return code
-    return None
+from .errors import exit_code
 
 
 def _cmd_cache(args) -> int:
@@ -102,15 +77,12 @@ def _format(obj) -> str:
 def _cmd_report(args) -> int:
     import numpy as np
 
-    from .params import ParameterError, load_robot
+    from .params import load_robot
     from .report import build_report, write_report
-    from .report.html import ReportTargetError, check_target
+    from .report.html import check_target
 
     robot = load_robot(args.robot)
-    try:
-        check_target(args.out)                 # before minutes of work, not after
-    except ReportTargetError as err:
-        raise ParameterError(str(err)) from None
+    check_target(args.out)                     # before minutes of work, not after
     print(f"cdhr report: {robot.name} ({robot.n_joints} joints) -> {args.out}/index.html",
           flush=True)
     data = build_report(robot, fast=args.fast, progress=lambda name, sec: print(
@@ -244,16 +216,13 @@ def _cmd_synth_arm(args) -> int:
         raise ParameterError(f"--out {args.out}: is a directory; expected a JSON file")
     req = load_requirements(args.requirements)
     if args.scenario is not None:
-        from .trajectory import ScenarioError, load_scenario, plan_kinematic
+        from .trajectory import load_scenario, plan_kinematic
 
-        try:
-            scenario = load_scenario(args.scenario)
-            if scenario.n_joints != robot.n_joints:
-                raise ParameterError(f"--scenario {args.scenario}: {scenario.n_joints} "
-                                     f"joints, {robot.name} has {robot.n_joints}")
-            plan = plan_kinematic(scenario, robot)
-        except ScenarioError as exc:
-            raise ParameterError(str(exc)) from None
+        scenario = load_scenario(args.scenario)
+        if scenario.n_joints != robot.n_joints:
+            raise ParameterError(f"--scenario {args.scenario}: {scenario.n_joints} "
+                                 f"joints, {robot.name} has {robot.n_joints}")
+        plan = plan_kinematic(scenario, robot)
         poses = design_poses(plan.poses(args.path_poses), scenario.q_min, scenario.q_max,
                              args.grid)
         where = (f"{args.path_poses} poses along the {scenario.name} path and {args.grid} "
@@ -467,15 +436,12 @@ def _parse_trajectory(spec: str | None, n: int):
 def _run_setup(args, default_trajectory: str | None = None):
     """Robot, checked trajectory, design and hardware of ``cdhr validate``/``robustness``
     (the trajectory is checked before the design is synthesised)."""
-    from .params import ParameterError, load_robot
+    from .params import load_robot
     from .validation.hardware import HardwareModel
 
     robot = load_robot(args.robot)
     traj = _parse_trajectory(args.trajectory or default_trajectory, robot.n_joints)
-    try:
-        traj.check(robot)
-    except ValueError as exc:
-        raise ParameterError(str(exc)) from None
+    traj.check(robot)
     design = _design_from_args(args)
     hw = HardwareModel.ideal() if args.ideal_hardware else HardwareModel(seed=args.seed)
     return robot, traj, design, hw
@@ -524,7 +490,7 @@ def _write_outputs(args, result, figure: str, extra: dict | None = None) -> None
 
 def _cmd_validate(args) -> int:
     from .params import ParameterError
-    from .validation.validate import ValidationError, validate
+    from .validation.validate import validate
 
     _robot, traj, design, hw = _run_setup(args)
     margin = None
@@ -551,10 +517,7 @@ def _cmd_validate(args) -> int:
         print(closed_loop_modes(design, poses[0]).table())
         print(margin.describe())
         print(f"least damping ratio over the poses: {np.min(margin.damping):+.4f}")
-    try:
-        report = validate(design, traj, hardware=hw)
-    except (ValidationError, ValueError) as exc:
-        raise ParameterError(str(exc)) from None
+    report = validate(design, traj, hardware=hw)
     print(report.table())
     for note in report.notes:
         print(f"  {note}")
@@ -586,8 +549,8 @@ def _cmd_robustness(args) -> int:
     try:
         res = robustness(robot, fn, args.samples, args.seed, executor=args.executor,
                          workers=args.workers, scheduler=args.scheduler, progress=True)
-    except (ValueError, OSError) as exc:
-        raise ParameterError(str(exc)) from None
+    except OSError as exc:                      # a Dask scheduler that cannot be reached
+        raise ParameterError(f"robustness: {exc}") from None
     print(res.table())
     _write_outputs(args, res, "robustness.png")
     return 0
@@ -601,15 +564,12 @@ def _cmd_plan(args) -> int:
 
     from .fileio import atomic_write_text
     from .params import ParameterError, load_robot
-    from .trajectory import ScenarioError, load_scenario, plan_kinematic
+    from .trajectory import load_scenario, plan_kinematic
 
     if (args.scenario is None) == (args.example is None):
         raise ParameterError("plan: give a SCENARIO.toml or --example NAME (not both)")
-    try:
-        scenario = load_scenario(args.scenario or args.example)
-        plan = plan_kinematic(scenario, args.robot, dt=args.dt)
-    except ScenarioError as exc:
-        raise ParameterError(str(exc)) from None
+    scenario = load_scenario(args.scenario or args.example)
+    plan = plan_kinematic(scenario, args.robot, dt=args.dt)
     print(plan.table())
     result = None
     if args.optimise:
@@ -636,7 +596,6 @@ def _cmd_plan(args) -> int:
         from .trajectory.closed_loop import closed_loop_replay
         from .trajectory.ocp import drive_time_scale, tracking_reference
         from .validation.design import synthesised_design
-        from .validation.validate import ValidationError
 
         robot = load_robot(args.robot or scenario.robot)
         if args.controllers:
@@ -652,12 +611,8 @@ def _cmd_plan(args) -> int:
         if source is None:
             ref = tracking_reference(scenario, plan)
             source = ref.time_scaled(drive_time_scale(ref))
-        try:
-            closed = closed_loop_replay(source, design, compile_c=shutil.which("gcc")
-                                        is not None,
-                                        feedforward=not args.no_force_feedforward)
-        except (ValidationError, ValueError) as exc:
-            raise ParameterError(f"plan --closed-loop: {exc}") from None
+        closed = closed_loop_replay(source, design, compile_c=shutil.which("gcc") is not None,
+                                    feedforward=not args.no_force_feedforward)
         print(closed.table())
     if args.out:
         (result.to_csv(args.out) if result is not None else plan.to_csv(args.out))
@@ -867,8 +822,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except Exception as exc:
-        code = _exit_code(exc)
+    except Exception as exc:                    # the family once; anything else is a bug
+        code = exit_code(exc)
         if code is None:
             raise
         print(f"cdhr: error: {exc}", file=sys.stderr)

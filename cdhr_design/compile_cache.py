@@ -28,6 +28,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from .errors import SolverError
+
 __all__ = ["CacheInfo", "CompileError", "cache_dir", "cache_info", "clear_cache",
            "compiled", "have_compiler", "scratch_directory"]
 
@@ -35,7 +37,7 @@ _SUFFIX = ".so"
 _MARKER = "CACHEDIR.TAG"  # the cache-directory tag of bford.info/cachedir, also our marker
 
 
-class CompileError(RuntimeError):
+class CompileError(SolverError):
     """The C compiler failed on generated code (its command and message are given)."""
 
 

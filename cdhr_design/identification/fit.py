@@ -24,8 +24,10 @@ import casadi as ca
 import numpy as np
 from scipy import optimize, stats
 
+from ..errors import InputError
 
-class IdentificationError(ValueError):
+
+class IdentificationError(InputError):
     """A fit failed or the data do not determine the parameters (names them)."""
 
 

@@ -16,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..fileio import atomic_write_text, read_text
 
 
-class LogError(ValueError):
+class LogError(InputError):
     """A log cannot be used: the one-line message names file, column and row."""
 
 

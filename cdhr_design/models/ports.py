@@ -27,12 +27,13 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from ..errors import ModelError
 from .system import System
 
 CAUSALITIES = ("effort_in", "flow_in")
 
 
-class AssemblyError(ValueError):
+class AssemblyError(ModelError):
     """A bond or signal link is missing, doubled, or joins incompatible ports."""
 
 

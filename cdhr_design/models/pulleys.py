@@ -15,10 +15,11 @@ from collections.abc import Mapping
 import casadi as ca
 import numpy as np
 
+from ..errors import ModelError
 from .ports import Component, Port, component
 
 
-class PulleyRangeError(ValueError):
+class PulleyRangeError(ModelError):
     """A joint angle outside the range a pulley pair was designed for."""
 
 

@@ -8,8 +8,10 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..errors import SolverError
 
-class EquilibriumError(RuntimeError):
+
+class EquilibriumError(SolverError):
     """The equilibrium search did not converge."""
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from ..errors import InputError
 from ..fileio import atomic_write_text, read_text
 from .schema import (
     BushingFriction,
@@ -37,7 +38,7 @@ from .schema import (
 from .units import accepted_keys, key_for, match_key
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file is missing a key, has a bad value or an unknown field."""
 
 

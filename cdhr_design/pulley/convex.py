@@ -44,6 +44,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 from scipy.linalg import LinAlgError, cholesky, solve_triangular
 
+from ..errors import SolverError
 from .antagonistic import SubProfile
 from .geometry import MomentArm, chebyshev_basis, chebyshev_integral_basis
 
@@ -69,7 +70,7 @@ _EPS = 1e-3          # relative margin of the strict inequalities of 4.36
 _SOLVER = "CLARABEL"
 
 
-class PulleyInfeasibleError(RuntimeError):
+class PulleyInfeasibleError(SolverError):
     """The convex pulley program has no solution.
 
     Attributes
@@ -81,9 +82,9 @@ class PulleyInfeasibleError(RuntimeError):
     """
 
     def __init__(self, message: str, families: tuple[str, ...], status: str) -> None:
-        super().__init__(message)
+        super().__init__(message, status=status,
+                         requirement=", ".join(families) or None)
         self.families = families
-        self.status = status
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..fileio import atomic_write
 from .design import MethodResult, PulleyResult
 
@@ -25,7 +26,7 @@ __all__ = ["ExportInfo", "PulleyExportError", "export_dxf", "export_files", "exp
 _MM = 1e3
 
 
-class PulleyExportError(ValueError):
+class PulleyExportError(InputError):
     """A pulley cannot be exported (infeasible design, bore too large, bad argument)."""
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..fileio import new_directory
 from ..plotting.report_figures import plot_energy_audit, plot_modes, plot_step_response
 from .compute import ReportData
@@ -85,7 +86,7 @@ def summary(data: ReportData) -> dict:
 MARKER = ".cdhr-report"
 
 
-class ReportTargetError(ValueError):
+class ReportTargetError(InputError):
     """The output directory of a report exists and is not one a report wrote."""
 
 

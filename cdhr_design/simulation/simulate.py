@@ -18,12 +18,13 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
+from ..errors import SolverError
 from ..models.system import System
 
 METHODS = ("cvodes", "idas", "bdf", "radau", "rodas3")
 
 
-class SimulationError(RuntimeError):
+class SimulationError(SolverError):
     """The integrator failed; the message says when and with which status."""
 
 

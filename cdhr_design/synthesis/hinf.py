@@ -123,6 +123,8 @@ import control
 import cvxpy as cp
 import numpy as np
 
+from ..errors import SolverError
+
 __all__ = ["BOUND_LIMITED", "CLARABEL_SETTINGS", "METHODS", "OPTIMAL", "OPTIMAL_INACCURATE",
            "STATUSES", "HinfResult", "SynthesisError", "generalized_plant", "hinf_lmi",
            "hinf_riccati", "hinf_syn", "riccati_assumptions"]
@@ -182,8 +184,10 @@ STATUSES = (OPTIMAL, OPTIMAL_INACCURATE, BOUND_LIMITED)
 METHODS = ("lmi", "riccati")
 
 
-class SynthesisError(ValueError):
-    """The synthesis could not be carried out (bad input, infeasible LMI, solver failure)."""
+class SynthesisError(SolverError, ValueError):
+    """The synthesis could not be carried out (bad input, infeasible LMI, solver failure).
+
+    Still also a ValueError until bad input is raised as :class:`InputError` apart."""
 
 
 @dataclass(frozen=True, eq=False)

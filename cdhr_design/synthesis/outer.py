@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from ..models.multibody import Chain
 from ..models.ports import Component, Port, component
 
 
-class GainError(ValueError):
+class GainError(InputError):
     """Gains that violate the stability conditions of 3.2.2."""
 
 

@@ -77,6 +77,7 @@ import casadi as ca
 import numpy as np
 
 from ..cores import available_cores
+from ..errors import SolverError
 from ..fileio import atomic_write_text
 from ..models import robots
 from ..models.routing import jacobian_for
@@ -117,7 +118,7 @@ MS_INTEGRATORS: tuple[str, ...] = ("radau", "rk4")
 MUMPS_ORDERING = 0
 
 
-class OcpError(RuntimeError):
+class OcpError(SolverError):
     """The OCP could not be solved: IPOPT's status and the constraints most violated at
     its last iterate (or at the fixed initial state), each named and in its own units.
 
@@ -132,8 +133,8 @@ class OcpError(RuntimeError):
     """
 
     def __init__(self, message: str, status: str = "", violations: Sequence[str] = ()):
-        super().__init__(message)
-        self.status = status
+        super().__init__(message, status=status,
+                         requirement=violations[0] if violations else None)
         self.violations = list(violations)
 
 

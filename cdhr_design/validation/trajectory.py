@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..params import Robot
 
 
-class TrajectoryError(ValueError):
+class TrajectoryError(InputError):
     """A trajectory the robot cannot follow (one line, names the joint and the limit)."""
 
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..models import robots
 from ..params import Robot
 from ..params.schema import fingerprint
@@ -58,7 +59,7 @@ def damping_time_of(plant: Robot, value: float | None = None) -> float:
     return 0.0 if tau is None else float(tau)
 
 
-class ValidationError(ValueError):
+class ValidationError(InputError):
     """A design, trajectory or option that cannot be validated (one line, names it)."""
 
 

@@ -5,7 +5,6 @@ error families still map to their exit codes. (The time itself is measured on de
 
 from __future__ import annotations
 
-import importlib
 import subprocess
 import sys
 
@@ -52,28 +51,28 @@ except SystemExit as exc:
     assert _heavy_loaded(body + "\nassert 'numpy' not in sys.modules") == "[]"
 
 
-def test_every_error_family_entry_names_a_real_error_class():
-    for _code, names in cli._EXIT_CODES:
-        for name in names:
-            module, _, cls = name.partition(":")
-            found = getattr(importlib.import_module(module), cls)
-            assert isinstance(found, type) and issubclass(found, Exception), name
-
-
 def test_exit_codes_follow_the_family_and_other_errors_keep_their_traceback(monkeypatch,
                                                                            capsys):
+    from cdhr_design.errors import CdhrError, InputError, ModelError, SolverError
+    from cdhr_design.identification.logs import LogError
+    from cdhr_design.models.ports import AssemblyError
     from cdhr_design.params import ParameterError
     from cdhr_design.pulley.convex import PulleyInfeasibleError
     from cdhr_design.pulley.spec import PulleySpecError
     from cdhr_design.synthesis.hinf import SynthesisError
 
-    assert cli._exit_code(ParameterError("x")) == 2
-    assert cli._exit_code(PulleySpecError("x")) == 2        # a ParameterError first
-    assert cli._exit_code(PulleyInfeasibleError("x", ("torque_tolerance",),
-                                                      "infeasible")) == 1
-    assert cli._exit_code(SynthesisError("x")) == 1
-    assert cli._exit_code(ValueError("x")) is None
-    assert cli._exit_code(KeyError("x")) is None
+    assert cli.exit_code(ParameterError("x")) == 2
+    assert cli.exit_code(PulleySpecError("x")) == 2
+    assert cli.exit_code(LogError("x")) == 2                 # a bad log is bad input
+    assert cli.exit_code(AssemblyError("x")) == 3
+    err = PulleyInfeasibleError("x", ("torque_tolerance",), "infeasible")
+    assert cli.exit_code(err) == 1 and err.status == "infeasible"
+    assert err.requirement == "torque_tolerance"
+    assert cli.exit_code(SynthesisError("x")) == 1
+    assert cli.exit_code(ValueError("x")) is None            # not of the family: a bug
+    assert cli.exit_code(KeyError("x")) is None
+    assert all(issubclass(c, CdhrError) for c in (InputError, ModelError, SolverError))
+    assert issubclass(InputError, ValueError) and issubclass(SolverError, RuntimeError)
 
     def fails_with(exc):
         def cmd(args):

@@ -38,13 +38,13 @@ def test_latin1_csv_header_and_binary_csv_refused_in_one_line(tmp_path, capsys,
     code, err = _run(capsys, ["identify", "harmonic", str(bad), "--json",
                               str(tmp_path / "fit.json")])
     offset = len(head) + len(",angle_")
-    assert code == 1
+    assert code == 2                       # a bad log is bad input
     assert err == (f"cdhr: error: {bad}: not UTF-8 CSV: byte 0xb0 at offset {offset} "
                    "(save the file as UTF-8)")
     garbage = tmp_path / "garbage.csv"
     garbage.write_bytes(GARBAGE)
     code, err = _run(capsys, ["identify", "harmonic", str(garbage)])
-    assert code == 1 and "garbage.csv: not UTF-8 CSV: byte 0x80 at offset 0" in err
+    assert code == 2 and "garbage.csv: not UTF-8 CSV: byte 0x80 at offset 0" in err
     assert "\n" not in err and not (tmp_path / "fit.json").exists()
 
 
