@@ -29,7 +29,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from cdhr_design.synthesis.hinf import generalized_plant, hinf_syn
+from cdhr_design.synthesis.hinf import hinf_syn, partitioned_plant
 
 COMPLEIB = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "compleib"
 NAMES = ("AC2", "AC4", "HE5", "REA1", "DIS2")
@@ -37,7 +37,7 @@ NAMES = ("AC2", "AC4", "HE5", "REA1", "DIS2")
 
 def _plant(name: str) -> control.StateSpace:
     d = np.load(COMPLEIB / f"{name}.npz")
-    return generalized_plant(d["A"], d["B1"], d["B"], d["C1"], d["C"], d["D11"], d["D12"],
+    return partitioned_plant(d["A"], d["B1"], d["B"], d["C1"], d["C"], d["D11"], d["D12"],
                              d["D21"])
 
 

@@ -38,7 +38,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import control  # noqa: E402
 
 from cdhr_design.params import load_robot  # noqa: E402
-from cdhr_design.validation import robustness as rb  # noqa: E402
+from cdhr_design.validation.montecarlo import inner_loop_metrics, robustness  # noqa: E402
 
 
 def b11() -> control.TransferFunction:
@@ -51,7 +51,7 @@ def two_link_sample(robot, *, design, trajectory, engine="rodas3", compile_c=Fal
     """Validate ``design`` (a :class:`~cdhr_design.validation.design.CascadeDesign` made on
     the nominal rig) on the sampled plant ``robot`` along ``trajectory``: the validator's
     report (metrics with their limits, and the verdict)."""
-    from cdhr_design.validation.validate import validate
+    from cdhr_design.validation.validator import validate
 
     return validate(design, trajectory, plant=robot, engine=engine, compile_c=compile_c)
 
@@ -94,7 +94,7 @@ def _timed(robot, fn, n, seed, **kw):
         if not first:
             first.append((time.perf_counter() - t0, done))
 
-    res = rb.robustness(robot, fn, n, seed, progress=progress, **kw)
+    res = robustness(robot, fn, n, seed, progress=progress, **kw)
     return res, time.perf_counter() - t0, first[0] if first else (0.0, 0)
 
 
@@ -117,7 +117,7 @@ def _children_cpu() -> float:
 
 
 def _same(a, b) -> bool:
-    return (a.metrics.keys() == b.metrics.keys() and (a.passed == b.passed).all()
+    return (a.metrics.keys() == b.metrics.keys() and (a.sample_passed == b.sample_passed).all()
             and all((a.metrics[k] == b.metrics[k]).all() for k in a.metrics))
 
 
@@ -145,7 +145,7 @@ def main() -> None:
         robot, fn = load_robot("planar6_ansaldo"), noop_sample
     else:
         robot = load_robot("planar6_ansaldo")
-        fn = partial(rb.inner_loop_metrics, controller=b11(), joint=5)
+        fn = partial(inner_loop_metrics, controller=b11(), joint=5)
     print(f"fn={args.fn}, robot={robot.name}, {args.samples} samples, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}, "
           f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}")

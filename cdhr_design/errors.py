@@ -9,13 +9,15 @@ branches that say whose move it is:
   the family.  The message names the file, section, key, column or value and what was
   expected.  The CLI exits with code 2.
 * :class:`ModelError` -- the inputs are individually valid but no model can be built
-  from them: two ports joined twice, a pulley profile asked outside its range.  Exit 3.
+  from them: two ports joined twice, a pulley profile asked outside its range.  Exit 4.
 * :class:`SolverError` -- a solver ran and did not deliver: an infeasible LMI, an NLP
   that stopped short, an integrator that failed, an equilibrium that was not found.  It
   carries the solver's ``status`` and, where one is known, the ``requirement`` or
   constraint that could not be met.  Exit 1.
 
 Anything else escaping a command is a bug in the toolkit and keeps its traceback.
+Exit code 3 is not an error: a command ran and its result does not meet the requirements
+(``validate``, ``synth``, ``plan`` ... whose ``passed`` is false).
 
 This module imports nothing from the package, so any module (and the CLI, before it has
 imported anything heavy) can use it.
@@ -44,7 +46,7 @@ class ModelError(CdhrError, ValueError):
 
     Also a :class:`ValueError`: before the family existed these were raised as such."""
 
-    exit_code = 3
+    exit_code = 4
 
 
 class SolverError(CdhrError, RuntimeError):
@@ -70,7 +72,7 @@ class SolverError(CdhrError, RuntimeError):
 
 
 def exit_code(exc: BaseException) -> int | None:
-    """Exit code of the ``cdhr`` command for ``exc``: 2 for an :class:`InputError`, 3 for
+    """Exit code of the ``cdhr`` command for ``exc``: 2 for an :class:`InputError`, 4 for
     a :class:`ModelError`, 1 for a :class:`SolverError`; ``None`` for anything that is not
     of the family (a bug, which keeps its traceback)."""
     if isinstance(exc, InputError):

@@ -16,11 +16,16 @@ import stat
 from collections.abc import Mapping
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_text", "new_directory",
-           "read_text"]
+from .errors import InputError
+
+__all__ = ["FIGURE_SUFFIXES", "atomic_write", "atomic_write_bytes", "atomic_write_text",
+           "check_output", "new_directory", "read_text"]
+
+#: file types a figure can be written as (what matplotlib's Agg, PDF and SVG backends write)
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def read_text(path: str | Path, error: type[Exception] = ValueError,
+def read_text(path: str | Path, error: type[Exception] = InputError,
               what: str = "text") -> str:
     """The contents of a text file decoded as UTF-8 (a UTF-8 byte-order mark accepted).
 
@@ -50,6 +55,62 @@ def read_text(path: str | Path, error: type[Exception] = ValueError,
         raise error(f"{p}: not UTF-8 {what}: a NUL byte at offset {text.index(chr(0))} "
                     "(a binary file?)")
     return text
+
+
+def check_output(path: str | Path, flag: str, *, kind: str = "file",
+                 suffixes: tuple[str, ...] = ()) -> Path:
+    """Check an output target before any work is done, so that a command fails at once
+    (one line naming the flag and the path) instead of after minutes, and never with a
+    partial set of outputs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The target given on the command line.
+    flag : str
+        The option it came from (``"--json"``), for the message.
+    kind : {"file", "dir"}
+        ``"file"``: a file to be written or replaced; its folder must exist and be
+        writable, and the path must not be a directory. ``"dir"``: a folder files are
+        written into; it may exist (as a writable directory) or be created in an existing
+        writable folder.
+    suffixes : tuple of str
+        Accepted file suffixes (lower case, with the dot), empty for any.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    InputError
+        ``"--json out/x.json: folder out does not exist"`` and the like.
+    """
+    if kind not in ("file", "dir"):
+        raise InputError(f"check_output: kind must be 'file' or 'dir', got {kind!r}")
+    p = Path(path)
+    where = f"{flag} {path}"
+    if str(path).strip() == "":
+        raise InputError(f"{flag}: expected a path, got an empty string")
+    if kind == "file":
+        if p.is_dir():
+            raise InputError(f"{where}: is a directory; expected a file name")
+        if suffixes and p.suffix.lower() not in suffixes:
+            raise InputError(f"{where}: expected a file ending in {', '.join(suffixes)}")
+        if p.exists() and not os.access(p, os.W_OK):
+            raise InputError(f"{where}: the file exists and is not writable")
+        folder = p.parent
+    else:
+        if p.exists() and not p.is_dir():
+            raise InputError(f"{where}: is a file; expected a directory")
+        folder = p if p.is_dir() else p.parent
+    folder = folder if str(folder) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{where}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{where}: folder {folder} is not writable")
+    return p
 
 
 def atomic_write(files: Mapping[str | Path, str | bytes], *, encoding: str = "utf-8"

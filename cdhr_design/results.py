@@ -29,7 +29,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import Enum, StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +40,7 @@ from .errors import InputError
 __all__ = ["Check", "Result", "Status", "check_rows", "jsonable"]
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """Machine-readable outcome of a tool, grouped by meaning.
 
     Success: ``PASSED`` (every requirement met), ``SOLVED`` (an optimisation reached its
@@ -63,8 +63,6 @@ class Status(str, Enum):
         """The tool delivered (one of the success statuses)."""
         return self in (Status.PASSED, Status.SOLVED, Status.SOLVED_INACCURATE)
 
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from cdhr_design.trajectory import load_scenario, ocp, plan_kinematic
+from cdhr_design.analysis.elasticity import elasticity_comparison
+from cdhr_design.trajectory import load_scenario, plan_kinematic
 
 #: what Fig. 1.3 states (qualitative): the rigid plan visibly degrades the tracking
 PUBLISHED = "Fig. 1.3: the cable elasticity visibly degrades end-effector tracking (no value)"
@@ -46,11 +47,11 @@ def run(out: Path | None = None, fast: bool = True) -> dict:
     """
     scenario = load_scenario("manhole_inspection")
     plan = plan_kinematic(scenario)
-    cmp = ocp.elasticity_comparison(scenario, plan=plan, intervals=40 if fast else 100)
+    cmp = elasticity_comparison(scenario, plan=plan, intervals=40 if fast else 100)
     res = cmp.ocp
     print(f"{scenario.name}: {cmp.reference.duration:.1f} s (kinematic plan slowed down "
           f"{cmp.time_scale:.2f} x for the drive), OCP {res.method}, N = "
-          f"{len(res.t) - 1}: {res.status}, {res.iterations} iterations, "
+          f"{len(res.t) - 1}: {res.solver_status}, {res.iterations} iterations, "
           f"{res.time_s:.2f} s")
     print(cmp.table())
     print(f"published: {PUBLISHED}")

@@ -22,7 +22,7 @@ import numpy as np
 from cdhr_design.models.robots import chain_of
 from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.trajectory import JointTrajectory
-from cdhr_design.validation.validate import validate
+from cdhr_design.validation.validator import validate
 
 
 def run(out_dir=None) -> dict:

@@ -28,6 +28,7 @@ import numpy as np
 
 from cdhr_design.identification import damping_bench as db
 from cdhr_design.identification.cable_damping import identify_cable_damping, loss_factor
+from cdhr_design.identification.errors import FitSolverError
 from cdhr_design.identification.logs import Log
 from cdhr_design.params import load, load_robot
 from cdhr_design.trajectory import load_scenario, plan_kinematic
@@ -98,7 +99,7 @@ def _widths(label, benches, mat) -> dict:
     row = {"experiment": label, "logs": len(logs)}
     try:
         fit = identify_cable_damping(logs, [1.27], mat)
-    except ValueError as exc:
+    except (ValueError, FitSolverError) as exc:
         row["error"] = str(exc)
         return row
     for k in ("tau_d", "k_h", "beta"):

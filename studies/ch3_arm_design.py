@@ -104,9 +104,9 @@ def box_robustness(res, path_poses, n: int = 200, replays: int = 200, seed: int 
 
     from cdhr_design.trajectory.closed_loop import joint_path
     from cdhr_design.trajectory.ocp import drive_time_scale, tracking_reference
-    from cdhr_design.validation.robustness import robustness, sample_robots
+    from cdhr_design.validation.montecarlo import robustness, sample_robots
     from cdhr_design.validation.trajectory import PathTrajectory
-    from cdhr_design.validation.validate import validation_sample
+    from cdhr_design.validation.validator import validation_sample
 
     robot = res.design.robot
     plants = sample_robots(robot, n, seed)

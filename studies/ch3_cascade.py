@@ -36,7 +36,7 @@ import sys
 
 from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.trajectory import JointTrajectory
-from cdhr_design.validation.validate import validate
+from cdhr_design.validation.validator import validate
 
 #: Table 3.2, simulation column: (acceleration, constant velocity)
 PUBLISHED = {"e_q J5": (2.7e-3, 1.5e-3), "e_q J6": (3.7e-3, 1.5e-3),

@@ -75,9 +75,10 @@ def hinf_levels(joint: int, paper_design, delta: float = 1e-3) -> dict[str, floa
     controller stabilises: SB10AD's own gamma iteration does not check it strictly)."""
     import numpy as np
 
-    from cdhr_design.synthesis.inner import generalised_plant
+    from cdhr_design.synthesis.inner import mixed_sensitivity_plant
 
-    gen, _ = generalised_plant(paper_design.nominal, paper_design.weights, None, paper=True)
+    gen, _ = mixed_sensitivity_plant(paper_design.nominal, paper_design.weights, None,
+                                     paper=True)
     a, b, c, d = (np.asarray(m, float) for m in (gen.A, gen.B, gen.C, gen.D))
     reg = control.ss(a, np.hstack([b[:, :1], delta * b[:, 1:], b[:, 1:]]), c,
                      np.hstack([d[:, :1], delta * d[:, 1:], d[:, 1:]]))
@@ -117,7 +118,7 @@ def run_synthesis(out_dir=None) -> dict:
         print("  H-infinity level on B.5-B.10 as printed: " + ", ".join(
             f"{k} {v:.4g}" for k, v in levels.items()))
         print(f"  ours with the printed weights ({pd.synthesis.method} path, "
-              f"{pd.synthesis.status}): requirements met "
+              f"{pd.synthesis.solver_status}): requirements met "
               f"{pd.verification_reduced.passed} "
               f"(t_s {pd.verification_reduced.checks[4].achieved:.3g} s, overshoot "
               f"{pd.verification_reduced.checks[5].achieved:.3g} %)")

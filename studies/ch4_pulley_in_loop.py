@@ -31,7 +31,7 @@ from cdhr_design.models.friction import screw_nut_torque
 from cdhr_design.pulley import design_for_robot
 from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.trajectory import JointTrajectory
-from cdhr_design.validation.validate import validate
+from cdhr_design.validation.validator import validate
 
 RANGE = (-0.2, 0.8)
 

@@ -65,3 +65,34 @@ def test_docstring_examples():
     from cdhr_design import fileio
 
     assert doctest.testmod(fileio).failed == 0
+
+
+def test_check_output_refuses_each_bad_target_in_one_line(tmp_path):
+    import os
+
+    from cdhr_design.errors import InputError
+    from cdhr_design.fileio import FIGURE_SUFFIXES, check_output
+
+    assert check_output(tmp_path / "a.json", "--json") == tmp_path / "a.json"
+    assert check_output(tmp_path / "new_dir", "--plot", kind="dir") == tmp_path / "new_dir"
+    cases = [
+        (tmp_path / "missing" / "a.json", {}, "--json", "folder"),
+        (tmp_path, {}, "--json", "is a directory"),
+        (tmp_path / "x.xyz", {"suffixes": FIGURE_SUFFIXES}, "--plot", ".png, .pdf, .svg"),
+        (tmp_path / "missing" / "deeper", {"kind": "dir"}, "--out", "does not exist"),
+        ("", {}, "--json", "empty"),
+    ]
+    f = tmp_path / "file.txt"
+    f.write_text("keep")
+    cases.append((f, {"kind": "dir"}, "--out", "is a file"))
+    if os.geteuid() != 0:                                   # root may write anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        cases.append((ro / "a.json", {}, "--json", "not writable"))
+    for path, kw, flag, message in cases:
+        with pytest.raises(InputError) as info:
+            check_output(path, flag, **kw)
+        text = str(info.value)
+        assert text.startswith(flag) and message in text and "\n" not in text, text
+    assert f.read_text() == "keep"

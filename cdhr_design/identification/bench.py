@@ -56,13 +56,13 @@ def harmonic_bench(robot: Robot | str = "gear_joint_bench", *,
                    alpha: float | None = None, beta: float | None = None) -> BenchLog:
     """No-load velocity sweep of the bench actuator (Table A.5, friction of Table 5.2).
 
-    The motor (full model 2.17 under the driver's PI current loop, Table A.5 gains) with
+    The motor (full model eq. (2.17) under the driver's PI current loop, Table A.5 gains) with
     its harmonic-drive friction and a free output is driven in velocity mode through the
     set points [rad/s at the motor], each held ``dwell`` seconds, at the 200 Hz of the
     real-time target (the driver's states reach it over CANopen, appendix C). Logged: time,
     measured speed (noise ``speed_noise`` [rad/s]) and motor torque k_m i (noise
     ``torque_noise`` [N m]). No offset is added: the driver's current measurement is
-    zero-calibrated, and the fit of 5.1 has no term that would absorb one.
+    zero-calibrated, and the fit of eq. (5.1) has no term that would absorb one.
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
     h = robot.harmonic_friction
@@ -120,16 +120,16 @@ def bushing_bench(robot: Robot | str = "gear_joint_bench", *, setpoints=(0.9, -0
                   vmax: float = 0.05, amax: float = 0.05, dwell: float = 5.0,
                   preload=(300.0, 300.0), force_noise: float = 2.0, seed: int = 0,
                   rate: float = 5000.0) -> BenchLog:
-    """Three-set-point trapezoidal run of the gear joint with bushing friction (5.13).
+    """Three-set-point trapezoidal run of the gear joint with bushing friction eq. (5.13).
 
     The joint follows trapezoidal moves through ``setpoints`` [rad] (``vmax`` [rad/s],
     ``amax`` [rad/s^2], ``dwell`` [s] at each); the nut velocity is J_l(q) qdot =
-    r cos(q) qdot (Table A.5, eq. 5.8). Each cable tension is its preload plus its
-    bushing friction 5.13 with the Table 5.3 coefficients (cable 1 slides with the nut,
-    cable 2 against it), solved for the tension that appears on both sides of 5.13,
+    r cos(q) qdot (Table A.5, eq. (5.8)). Each cable tension is its preload plus its
+    bushing friction eq. (5.13) with the Table 5.3 coefficients (cable 1 slides with the nut,
+    cable 2 against it), solved for the tension that appears on both sides of eq. (5.13),
     plus white sensor noise ``force_noise`` [N], sampled at the 5 kHz at which the FPGA reads
     the force sensors (appendix C). No sensor offset is added: it would enter the
-    regressor F of 5.13, which the procedure of 5.2.2 cannot separate.
+    regressor F of eq. (5.13), which the procedure of 5.2.2 cannot separate.
 
     The returned truth has the coefficients of Table 5.3, except that each ``a`` is
     shifted by the mean removal of the procedure: a - (mean(F) - T_p).
@@ -183,7 +183,7 @@ def cable_bench(*, lengths=(1.27, 1.27, 1.27, 1.65, 1.65, 1.65), material="zylon
     """Tensile tests of cable samples (appendix A.1): ramp to ``force_max`` in
     ``ramp_time`` at constant velocity, then hold the length for ``hold`` seconds.
 
-    Each experiment runs the single-cable four-element model (2.23, the
+    Each experiment runs the single-cable four-element model (eq. (2.23), the
     ``four_element_per_cable`` component) between a moving and a fixed end. With
     ``scatter`` each experiment's cable has its own parameters, drawn around the Table
     A.2 values with the table's relative uncertainty e% as standard deviation (samples

@@ -1,4 +1,4 @@
-"""Sliding-cable bushing friction (eq. 5.13, section 5.2.2, Table 5.3).
+"""Sliding-cable bushing friction (eq. (5.13), section 5.2.2, Table 5.3).
 
 Procedure: the two cable tensions, the joint angle and the actuator velocity are logged
 over a three-set-point trapezoidal trajectory. Forces are low-pass filtered at 1 Hz
@@ -12,7 +12,7 @@ covariance by weighted least squares on the CasADi law of
 :func:`cdhr_design.models.friction.bushing_force`.
 
 Samples closer than one filter time constant (1 s) to a stop or reversal of the
-actuator, where the filter smears the jump of 5.13 between branches, and samples at
+actuator, where the filter smears the jump of eq. (5.13) between branches, and samples at
 rest are not used. After the filter the record is decimated to 20 samples per cutoff
 period (the information above the cutoff is gone); the residual correlation left is
 accounted for in the covariance (integrated autocorrelation time).
@@ -25,8 +25,10 @@ import numpy as np
 from scipy import optimize, signal
 
 from ..models.friction import bushing_force
-from .fit import FitResult, IdentificationError, weighted_least_squares
+from .errors import IdentificationError
+from .fit import weighted_least_squares
 from .logs import Log
+from .result import FitResult
 
 COLUMNS = {
     "time_s": "time [s]",
@@ -40,7 +42,7 @@ UNITS = {"a": "N", "b": "-", "c": "rad"}
 
 
 def branch_model(direction: int) -> ca.Function:
-    """CasADi ([F, q], [a, b_hi, b_lo, c]) -> F_a of 5.13 on one sliding direction."""
+    """CasADi ([F, q], [a, b_hi, b_lo, c]) -> F_a of eq. (5.13) on one sliding direction."""
     x = ca.MX.sym("x", 2)
     p = ca.MX.sym("p", 4)
     kw = dict(a1=p[0], b11=p[1], b12=p[2], c1=p[3], a2=p[0], b21=p[1], b22=p[2], c2=p[3])
@@ -162,11 +164,11 @@ def identify_bushing(logs: list[Log]) -> FitResult:
     f_all = np.concatenate([data[f"cable{k}"]["fitted"] for k in (1, 2)])
     r2 = 1 - np.sum((y_all - f_all) ** 2) / np.sum((y_all - y_all.mean()) ** 2)
     return FitResult(
-        title="Sliding-cable bushing friction, eq. 5.13 (Table 5.3)", names=tuple(names),
+        title="Sliding-cable bushing friction, eq. (5.13) (Table 5.3)", names=tuple(names),
         units=tuple(units), values=np.concatenate(values), std=np.concatenate(stds),
         ci95=np.vstack(ci), covariance=cov, correlation=cov / np.outer(d, d),
         residuals=np.concatenate(resid), rss=rss_total, dof=dof, r_squared=float(r2),
-        data=data, status="4 branch fits converged", kind="bushing",
+        data=data, message="4 branch fits converged", kind="bushing",
         sources=tuple(str(log.path) for log in logs))
 
 

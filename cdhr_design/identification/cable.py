@@ -1,4 +1,4 @@
-"""Four-element cable model from tensile tests (appendix A.1, eq. 2.23, Table A.2).
+"""Four-element cable model from tensile tests (appendix A.1, eq. (2.23), Table A.2).
 
 One log per experiment on a sample of known length l: the sample is loaded at a constant
 low velocity up to ~950 N, then its length is held and the force relaxes (the free
@@ -25,8 +25,10 @@ import casadi as ca
 import numpy as np
 from scipy import stats
 
-from .fit import FitResult, IdentificationError, trajectory_least_squares
+from .errors import IdentificationError
+from .fit import trajectory_least_squares
 from .logs import Log
+from .result import FitResult
 
 COLUMNS = {
     "time_s": "time [s]",
@@ -37,9 +39,12 @@ NAMES = ("K1", "c2", "K3", "c3")
 UNITS = ("N", "N s", "N", "N s")
 
 
-def _step_function() -> ca.Function:
-    """(x, u, dt, P) -> x_next with P = [K1, c2, K3, c3]: exact discretisation of 2.23
-    (one cable), state (q1, q2) strains, input u the strain rate held over dt."""
+def step_function() -> ca.Function:
+    """CasADi (x, u, dt, P) -> x_next: the exact discretisation of the four-element cable
+    model, eq. (2.23), for one cable over a step of ``dt`` [s].
+
+    ``P = [K1, c2, K3, c3]`` (N, N s, N, N s); the state ``x = (q1, q2)`` is the pair of
+    internal strains (-), the input ``u`` the strain rate [1/s] held over the step."""
     x = ca.SX.sym("x", 2)
     u, dt = ca.SX.sym("u"), ca.SX.sym("dt")
     P = ca.SX.sym("P", 4)
@@ -59,7 +64,7 @@ def _step_function() -> ca.Function:
 def _sensitivity_step() -> ca.Function:
     """(z, u, dt, P) -> z_next, z = [x (2); vec(dx/dP) (8)]: the step and its forward
     sensitivities (discrete sensitivity equations)."""
-    f = _step_function()
+    f = step_function()
     z = ca.SX.sym("z", 10)
     u, dt, P = ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("P", 4)
     x, sens = z[:2], ca.reshape(z[2:], 2, 4)
@@ -69,7 +74,7 @@ def _sensitivity_step() -> ca.Function:
 
 
 class ResponseModel:
-    """Force history of 2.23 driven by a strain history, with its Jacobian.
+    """Force history of eq. (2.23) driven by a strain history, with its Jacobian.
 
     ``evaluate([K1, c2, K3, c3, F0])`` -> (force (N,), d force / d params (N, 5)), by one
     pass of the discrete sensitivity recursion (CasADi mapaccum), linear in the log
@@ -174,7 +179,7 @@ def identify_cable(logs: list[Log], lengths: list[float]) -> FitResult:
     fitted = np.concatenate([f["relaxation"]["fitted"] for f in fits])
     r2 = 1 - np.sum((forces - fitted) ** 2) / np.sum((forces - forces.mean()) ** 2)
     return FitResult(
-        title="Zylon-type cable, four-element model 2.23 (Table A.2)", names=NAMES,
+        title="Zylon-type cable, four-element model eq. (2.23) (Table A.2)", names=NAMES,
         units=UNITS, values=mean, std=std, ci95=ci, covariance=cov, correlation=corr,
         residuals=np.concatenate([f["residuals"] for f in fits]),
         rss=float(sum(f["rss"] for f in fits)), dof=int(dof), r_squared=float(r2),
@@ -182,4 +187,4 @@ def identify_cable(logs: list[Log], lengths: list[float]) -> FitResult:
               "relaxation_runs": [f["relaxation"] for f in fits],
               "per_experiment": vals, "lengths": list(lengths),
               "per_experiment_ci95": np.array([f["ci95"] for f in fits])},
-        status=status, kind="cable", sources=tuple(str(log.path) for log in logs))
+        message=status, kind="cable", sources=tuple(str(log.path) for log in logs))

@@ -40,9 +40,11 @@ import numpy as np
 from scipy import signal, stats
 
 from ..params import CableMaterial
-from .cable import COLUMNS, _step_function
-from .fit import FitResult, IdentificationError, correlation_inflation, trajectory_least_squares
+from .cable import COLUMNS, step_function
+from .errors import IdentificationError
+from .fit import correlation_inflation, trajectory_least_squares
 from .logs import Log
+from .result import FitResult
 
 __all__ = ["COLUMNS", "MODELS", "identify_cable_damping", "identify_flory", "loss_factor"]
 
@@ -56,7 +58,7 @@ def _damping_step() -> ca.Function:
     an interval of constant strain rate r."""
     x, r, dt = ca.SX.sym("x", 3), ca.SX.sym("r"), ca.SX.sym("dt")
     P, fixed = ca.SX.sym("P", 2), ca.SX.sym("fixed", 3)
-    four = _step_function()(x[:2], r, dt, ca.vertcat(P[0], fixed))
+    four = step_function()(x[:2], r, dt, ca.vertcat(P[0], fixed))
     s = ca.sign(r)
     z = s / P[1] + (x[2] - s / P[1]) * ca.exp(-P[1] * ca.fabs(r) * dt)
     return ca.Function("damping_step", [x, r, dt, P, fixed], [ca.vertcat(four, z)])
@@ -209,7 +211,7 @@ def identify_cable_damping(logs: list[Log], lengths, material: CableMaterial, *,
                                    _frequency(r["t"], r["strain"]))
                        for r in runs],
               "inflation": sol["inflation"]},
-        status=sol["status"], sources=tuple(str(log.path) for log in logs),
+        message=sol["message"], sources=tuple(str(log.path) for log in logs),
         kind="cable_damping")
 
 
@@ -362,5 +364,5 @@ def identify_flory(logs: list[Log], lengths, material: CableMaterial, *,
         correlation=cov / np.outer(d, d), residuals=r, rss=float(r @ r), dof=int(dof),
         r_squared=1.0 - float(r @ r) / ss,
         data={"runs": runs, "lengths": lengths, "inflation": infl},
-        status="linear least squares", sources=tuple(str(log.path) for log in logs),
+        message="linear least squares", sources=tuple(str(log.path) for log in logs),
         kind="cable_flory")

@@ -22,7 +22,7 @@ import numpy as np
 from ..models.flory import hysteretic_pair
 from ..models.ports import assemble
 from ..models.sources import flow_source
-from ..params import CableMaterial, load
+from ..params import CableMaterial, ParameterError, load
 from .bench import BenchLog
 
 #: truth of the simulated benches (a test choice, not a measurement): tau_d [s],
@@ -34,7 +34,7 @@ TRUTH = {"tau_d": 1e-3, "k_h_rel": 0.02, "beta": 5e3, "Kp_rel": 10.0, "ratchet_t
 def _material(material) -> CableMaterial:
     mat = load(material) if isinstance(material, str) else material
     if not isinstance(mat, CableMaterial):
-        raise ValueError(f"{material!r} is not a cable material set")
+        raise ParameterError(f"{material!r} is not a cable material set")
     return mat
 
 

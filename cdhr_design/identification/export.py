@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..params import CableMaterial, Robot, load, load_robot
 from ..params.schema import BushingFriction, HarmonicFriction
-from .fit import FitResult
+from .errors import IdentificationError
+
+if TYPE_CHECKING:                      # the result imports this module, not the reverse
+    from .result import FitResult
+
+__all__ = ["to_params"]
 
 
 def _half(result: FitResult, name: str) -> float:
-    lo, hi = result.interval(name)
-    return 0.5 * (hi - lo)
+    return result.half_width(name)
 
 
 def to_params(result: FitResult, base: Robot | CableMaterial | str | None = None):
@@ -60,7 +65,8 @@ def to_params(result: FitResult, base: Robot | CableMaterial | str | None = None
         return replace(robot, bushing_friction=BushingFriction(**kw),
                        source=f"{robot.source}; bushing friction identified from "
                               f"{', '.join(result.sources)}")
-    raise ValueError(f"no parameter export for a {result.kind!r} fit")
+    raise IdentificationError(f"no parameter export for a {result.kind!r} fit (kinds: "
+                              "harmonic, bushing, cable, cable_damping, cable_flory)")
 
 
 def _damping_params(result: FitResult, base) -> CableMaterial:

@@ -1,4 +1,5 @@
-"""Weighted nonlinear least squares on CasADi model functions, and the FitResult.
+"""Weighted nonlinear least squares on CasADi model functions (the result type is
+:class:`~cdhr_design.identification.result.FitResult`).
 
 The model is a CasADi Function ``(x, p) -> y`` (the same equations the simulator runs),
 mapped over the data; its exact Jacobian in p drives scipy's ``least_squares``
@@ -18,97 +19,16 @@ for Tables 5.2 and 5.3.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 from scipy import optimize, stats
 
-from ..errors import InputError
+from .errors import FitSolverError, IdentificationError
+from .result import FitResult
 
-
-class IdentificationError(InputError):
-    """A fit failed or the data do not determine the parameters (names them)."""
-
-
-@dataclass(frozen=True, eq=False)
-class FitResult:
-    """Identified parameters with their uncertainty, residuals and the data used.
-
-    Attributes
-    ----------
-    title : what was identified (with the equation number)
-    names : parameter symbols as in the spec (``alpha``, ``cable1.a1``, ...)
-    units : SI unit of each parameter
-    values, std : estimates and standard errors (SI)
-    ci95 : (p, 2) 95 % confidence intervals
-    covariance, correlation : (p, p)
-    residuals : weighted residuals at the optimum
-    rss : weighted residual sum of squares; dof : degrees of freedom
-    r_squared : coefficient of determination of the unweighted fit
-    data : what the fit used and what ``plot()`` needs (arrays by name)
-    status : the solver's message; sources : the log files
-    """
-
-    title: str
-    names: tuple[str, ...]
-    units: tuple[str, ...]
-    values: np.ndarray
-    std: np.ndarray
-    ci95: np.ndarray
-    covariance: np.ndarray
-    correlation: np.ndarray
-    residuals: np.ndarray
-    rss: float
-    dof: int
-    r_squared: float
-    data: dict = field(default_factory=dict)
-    status: str = ""
-    sources: tuple[str, ...] = ()
-    kind: str = ""
-    display: dict = field(default_factory=dict)
-
-    def value(self, name: str) -> float:
-        """Estimate of parameter ``name`` (SI)."""
-        return float(self.values[self.names.index(name)])
-
-    def interval(self, name: str) -> tuple[float, float]:
-        """95 % confidence interval of ``name`` (SI)."""
-        lo, hi = self.ci95[self.names.index(name)]
-        return float(lo), float(hi)
-
-    def to_json(self) -> dict:
-        """``{"parameters": {name: {value, std, ci95, unit}}, ...}`` in SI."""
-        return {
-            "title": self.title,
-            "parameters": {n: {"value": float(v), "std": float(s), "ci95": [float(a),
-                                                                             float(b)],
-                               "unit": u}
-                           for n, v, s, (a, b), u in zip(self.names, self.values, self.std,
-                                                          self.ci95, self.units, strict=True)},
-            "rss": self.rss, "dof": self.dof, "r_squared": self.r_squared,
-            "correlation": self.correlation.tolist(), "status": self.status,
-            "sources": list(self.sources),
-        }
-
-    def table(self) -> str:
-        """The printed table (columns of the corresponding dissertation table)."""
-        from .tables import format_table
-
-        return format_table(self)
-
-    def to_params(self, base=None):
-        """The parameter set ``base`` with the identified values (see
-        :func:`cdhr_design.identification.export.to_params`)."""
-        from .export import to_params
-
-        return to_params(self, base)
-
-    def plot(self, path=None):
-        """Data, fit, 95 % confidence band and residuals (see :mod:`cdhr_design.plotting`)."""
-        from ..plotting.identification import plot_fit
-
-        return plot_fit(self, path=path)
+__all__ = ["FitResult", "FitSolverError", "IdentificationError", "correlation_inflation",
+           "result_from", "trajectory_least_squares", "weighted_least_squares"]
 
 
 def weighted_least_squares(model: ca.Function, x: np.ndarray, y: np.ndarray,
@@ -129,14 +49,16 @@ def weighted_least_squares(model: ca.Function, x: np.ndarray, y: np.ndarray,
 
     Returns
     -------
-    dict with ``p``, ``cov``, ``std``, ``ci95``, ``residuals``, ``rss``, ``dof``, ``status``,
-    ``jacobian``.
+    dict with ``p``, ``cov``, ``std``, ``ci95``, ``residuals``, ``rss``, ``dof``,
+    ``message`` (the solver's), ``jacobian``, ``inflation``.
 
     Raises
     ------
     IdentificationError
-        If the solver fails, or the Jacobian is (numerically) rank deficient, naming the
-        parameters the data cannot separate.
+        If there are no more data points than parameters, or the Jacobian is
+        (numerically) rank deficient, naming the parameters the data cannot separate.
+    FitSolverError
+        If the solver fails (with its status).
     """
     x = np.asarray(x, dtype=float)
     xm = x.reshape(len(x), -1).T
@@ -203,10 +125,10 @@ def _solve(evaluate, y, p0, names, *, sigma, scale, bounds, what, correlated) ->
                                      method="trf", x_scale="jac", xtol=1e-12, ftol=1e-12,
                                      gtol=1e-12, max_nfev=2000)
     except ValueError as exc:
-        raise IdentificationError(f"{what}: solver failed: {exc}") from None
+        raise FitSolverError(f"{what}: solver failed: {exc}", status="error") from None
     if sol.status <= 0:
-        raise IdentificationError(f"{what}: solver failed (status {sol.status}): "
-                                  f"{sol.message}")
+        raise FitSolverError(f"{what}: solver failed (status {sol.status}): {sol.message}",
+                             status=str(sol.status))
     p = sol.x * s
     j = -jacobian(sol.x) / s[None, :]          # d(weighted model)/dp, physical units
     _check_identifiable(j, p, names, what)
@@ -220,7 +142,7 @@ def _solve(evaluate, y, p0, names, *, sigma, scale, bounds, what, correlated) ->
     t = stats.t.ppf(0.975, dof)
     return {"p": p, "cov": cov, "std": std, "ci95": np.column_stack([p - t * std,
                                                                      p + t * std]),
-            "residuals": r, "rss": rss, "dof": dof, "status": sol.message, "jacobian": j,
+            "residuals": r, "rss": rss, "dof": dof, "message": sol.message, "jacobian": j,
             "inflation": inflation}
 
 
@@ -269,6 +191,6 @@ def result_from(title: str, kind: str, names, units, sol: dict, y: np.ndarray,
     return FitResult(title=title, names=tuple(names), units=tuple(units), values=sol["p"],
                      std=sol["std"], ci95=sol["ci95"], covariance=cov, correlation=corr,
                      residuals=sol["residuals"], rss=sol["rss"], dof=sol["dof"],
-                     r_squared=r2, data=data, status=sol["status"],
+                     r_squared=r2, data=data, message=sol["message"],
                      sources=tuple(str(s) for s in sources), kind=kind,
                      display=display or {})

@@ -1,5 +1,5 @@
 """Harmonic-drive friction tau = alpha atan(beta omega) from a no-load velocity sweep
-(eq. 5.1, section 5.2.1, Table 5.2).
+(eq. (5.1), section 5.2.1, Table 5.2).
 
 Procedure: the motor runs in velocity mode with no load through a sequence of velocity
 set points. The steady part of each step is detected from the data (plateaus of the
@@ -16,8 +16,15 @@ import casadi as ca
 import numpy as np
 
 from ..models.friction import harmonic_drive_torque
-from .fit import FitResult, IdentificationError, result_from, weighted_least_squares
+from .errors import IdentificationError
+from .fit import result_from, weighted_least_squares
 from .logs import Log
+from .result import FitResult
+
+__all__ = ["COLUMNS", "band", "friction_model", "identify_harmonic", "plateaus"]
+
+#: points of the model curve and confidence band kept with the fit (``data["curve"]``)
+CURVE_POINTS = 400
 
 #: columns of the harmonic-drive log (name -> description with unit)
 COLUMNS = {
@@ -29,7 +36,7 @@ COLUMNS = {
 
 def friction_model(damping: float) -> ca.Function:
     """CasADi (omega, [alpha, beta]) -> steady motor torque c_m omega - tau_f(omega) [N m],
-    with tau_f the friction law of :mod:`cdhr_design.models.friction` (eq. 5.1)."""
+    with tau_f the friction law of :mod:`cdhr_design.models.friction` (eq. (5.1))."""
     w = ca.MX.sym("omega")
     p = ca.MX.sym("p", 2)
     torque = damping * w - harmonic_drive_torque(w, alpha=p[0], beta=p[1])
@@ -73,7 +80,7 @@ def plateaus(t: np.ndarray, speed: np.ndarray, *, min_duration: float = 0.3,
 
 def identify_harmonic(logs: list[Log], *, damping: float,
                       start=(0.05, 0.01)) -> FitResult:
-    """Fit alpha [N m] and beta [s/rad] of eq. 5.1 to one or more velocity-sweep logs.
+    """Fit alpha [N m] and beta [s/rad] of eq. (5.1) to one or more velocity-sweep logs.
 
     Parameters
     ----------
@@ -81,11 +88,22 @@ def identify_harmonic(logs: list[Log], *, damping: float,
     damping : known motor viscous damping c_m [N m s/rad], subtracted from the torque
     start : initial (alpha, beta)
 
+    Returns
+    -------
+    FitResult
+        ``data`` holds the plateau means (``speed`` [rad/s], ``torque``, ``torque_std``,
+        ``sem`` [N m], ``samples``), the fitted torque at them (``fitted`` [N m]), the
+        known ``damping`` and the model curve over the measured speeds with its 95 %
+        confidence half-width (``curve``: ``speed`` [rad/s], ``torque``,
+        ``half_width`` [N m]; :func:`band`).
+
     Raises
     ------
     IdentificationError
         If fewer than three distinct velocity set points are found (the two parameters
         are then not determined), naming the file.
+    FitSolverError
+        If the least-squares solver fails.
     """
     w_mean, tau_mean, tau_std, n_pts = [], [], [], []
     for log in logs:
@@ -108,25 +126,43 @@ def identify_harmonic(logs: list[Log], *, damping: float,
     sol = weighted_least_squares(model, w_mean, tau_mean, start, ("alpha", "beta"),
                                  sigma=sem, scale=(0.1, 0.01), what="harmonic-drive fit")
     fitted = np.asarray(model.map(len(w_mean))(w_mean[None, :], sol["p"])).ravel()
+    w_curve = np.linspace(w_mean.min(), w_mean.max(), CURVE_POINTS)
+    y_curve, half = _band(damping, sol["p"], sol["cov"], sol["dof"], w_curve)
     data = {"speed": w_mean, "torque": tau_mean, "torque_std": tau_std, "sem": sem,
-            "samples": n_pts, "fitted": fitted, "damping": damping}
-    return result_from("Harmonic-drive friction, eq. 5.1 (Table 5.2)", "harmonic",
+            "samples": n_pts, "fitted": fitted, "damping": damping,
+            "curve": {"speed": w_curve, "torque": y_curve, "half_width": half}}
+    return result_from("Harmonic-drive friction, eq. (5.1) (Table 5.2)", "harmonic",
                        ("alpha", "beta"), ("N m", "s/rad"), sol, tau_mean, fitted, data,
                        [log.path for log in logs],
                        display={"alpha": (1e3, "mNm"), "beta": (1.0, "s/rad")})
 
 
 def band(result: FitResult, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Model curve and its 95 % confidence half-width at speeds ``omega`` (delta method)."""
+    """Steady motor torque of the fitted model, eq. (5.1) plus the motor's damping, and
+    its 95 % confidence half-width at speeds ``omega`` [rad/s] (delta method: the
+    parameter covariance propagated through the model's Jacobian, Student t with the
+    fit's degrees of freedom).
+
+    Returns
+    -------
+    (torque, half_width) : tuple of numpy.ndarray
+        Both in N m, one value per speed.
+    """
+    return _band(result.data["damping"], result.values, result.covariance, result.dof,
+                 omega)
+
+
+def _band(damping: float, p_hat: np.ndarray, cov: np.ndarray, dof: int,
+          omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     from scipy import stats
 
-    model = friction_model(result.data["damping"])
+    model = friction_model(damping)
     w = ca.MX.sym("w")
     p = ca.MX.sym("p", 2)
     f = ca.Function("f", [w, p], [model(w, p), ca.jacobian(model(w, p), p)])
     fm = f.map(len(omega))
-    y, jac = fm(np.asarray(omega, float)[None, :], result.values)
+    y, jac = fm(np.asarray(omega, float)[None, :], np.asarray(p_hat, float))
     y = np.asarray(y).ravel()
     jac = np.asarray(jac).reshape(2, -1, order="F").T
-    var = np.einsum("ij,jk,ik->i", jac, result.covariance, jac)
-    return y, stats.t.ppf(0.975, result.dof) * np.sqrt(var)
+    var = np.einsum("ij,jk,ik->i", jac, cov, jac)
+    return y, stats.t.ppf(0.975, dof) * np.sqrt(np.maximum(var, 0.0))

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .fit import FitResult
+if TYPE_CHECKING:                      # the result imports this module, not the reverse
+    from .result import FitResult
+
+__all__ = ["format_table"]
 
 
 def _half(result: FitResult, i: int) -> float:

@@ -1,14 +1,14 @@
-"""Linear actuators: DC motor + screw-nut drive (eq. 2.17) and its variants.
+"""Linear actuators: DC motor + screw-nut drive (eq. (2.17)) and its variants.
 
 Sign convention (derived from the bond graph of Fig. 2.4 so that the power balance
 holds with the cable of :mod:`cable` and the chain of :mod:`multibody`):
 
 - the nut velocity is ``v_a = +N_t omega_m`` and the cable pair loads the motor with
-  ``-N_t dF`` (dF = F_c1 - F_c2). Eq. 2.17 prints ``v_a = -N_t omega_m`` and ``+N_t dF``,
+  ``-N_t dF`` (dF = F_c1 - F_c2). eq. (2.17) prints ``v_a = -N_t omega_m`` and ``+N_t dF``,
   which is the same model with the motor's positive direction reversed; we pick the
   direction in which a positive voltage turns the motor so that the nut pulls cable 1
   (dF grows and the joint turns positive), which is also the direction in which the
-  screw-nut friction law 2.22 is written (omega_m > 0 loads cable 1 with tan(phi+alpha)).
+  screw-nut friction law eq. (2.22) is written (omega_m > 0 loads cable 1 with tan(phi+alpha)).
 - N_t = p / (2 pi N_g) [m/rad]; the text's N_s = 2 pi p is read as p / (2 pi), the only
   reading that makes 2.17 dimensionally right.
 
@@ -35,6 +35,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError, ModelError
 from .ports import Component, Port, component
 
 KINDS = ("dc_motor", "dc_motor_reduced", "torque_mode", "dc_motor_rigid", "force_source")
@@ -92,7 +93,7 @@ def actuator(n: int, *, resistance, inductance, torque_constant, inertia, dampin
         ``torque`` (k_m i) [N m], ``voltage`` [V], ``drive`` (k_m i - c_m omega) [N m].
     """
     if kind not in KINDS:
-        raise ValueError(f"actuator kind must be one of {KINDS}, got {kind!r}")
+        raise InputError(f"actuator kind must be one of {KINDS}, got {kind!r}")
     par = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in
            dict(R=resistance, L=inductance, k=torque_constant, J=inertia, c=damping,
                 Nt=ratio).items()}
@@ -124,7 +125,7 @@ def actuator(n: int, *, resistance, inductance, torque_constant, inertia, dampin
         i = (voltage - k * omega) / R
     elif kind == "torque_mode":
         if kp is None or ki is None:
-            raise ValueError("actuator kind 'torque_mode' needs the driver gains kp, ki")
+            raise ModelError("actuator kind 'torque_mode' needs the driver gains kp, ki")
         kp_, ki_ = (ca.DM(np.broadcast_to(np.asarray(g, float), (n,))) for g in (kp, ki))
         inputs, input_names = _vec(f"{name}_tau_cmd", n), _names("tau_cmd", n)
         z = _vec(f"{name}_z", n)
@@ -167,7 +168,7 @@ def actuator(n: int, *, resistance, inductance, torque_constant, inertia, dampin
         signals=[("current", i), ("speed", omega), ("velocity", Nt * omega),
                  ("torque", torque), ("voltage", voltage),
                  ("drive", torque - c * omega)],
-        description=f"{n} linear actuators ({kind}), eq. 2.17")
+        description=f"{n} linear actuators ({kind}), eq. (2.17)")
 
 
 def _force_source(n: int, name: str) -> Component:

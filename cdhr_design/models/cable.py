@@ -1,9 +1,9 @@
-"""Cable pairs: rigid, linear spring, four-element model (eqs. 2.23, 2.25).
+"""Cable pairs: rigid, linear spring, four-element model (eqs. (2.23), (2.25)).
 
 Each joint is driven by an antagonistic pair; cable 1 is the one the actuator pulls
 when the nut moves with v_a > 0. With the joint moving at v_j (anchor velocity,
 ``v_j = J_l qdot``), cable 1 lengthens at ``(v_a - v_j)`` and cable 2 at
-``-(v_a - v_j)``. (Eq. 2.23 prints ``v_j - v_a``; with 2.35's ``xi = +J_l^T dF`` that
+``-(v_a - v_j)``. (eq. (2.23) prints ``v_j - v_a``; with 2.35's ``xi = +J_l^T dF`` that
 would give the cable-joint coupling a negative stiffness, so the sign is taken from the
 bond graph instead: the elongation is driven by the actuator minus the joint.)
 
@@ -21,6 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from .ports import Component, Port, component
 
 KINDS = ("four_element", "four_element_per_cable", "spring", "rigid")
@@ -58,8 +59,8 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
         Four-element parameters normalised to length: K_1, K_3 [N], c_2, c_3 [N s]
         (Table A.2). ``kind="spring"`` uses K_1 only.
     kind : str
-        ``"four_element"`` (reduced pair form 2.25, states dq_1, dq_2 per joint),
-        ``"four_element_per_cable"`` (2.23, states q_c1, q_c2, q_c12, q_c22 per joint),
+        ``"four_element"`` (reduced pair form eq. (2.25), states dq_1, dq_2 per joint),
+        ``"four_element_per_cable"`` (eq. (2.23), states q_c1, q_c2, q_c12, q_c22 per joint),
         ``"spring"`` (linear spring K_1 / l_c per cable, state dq per joint) or
         ``"rigid"`` (inextensible: a unit transformer between actuator and joint).
     damping_time : float or CasADi symbol
@@ -80,10 +81,10 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
         [N].
     """
     if kind not in KINDS:
-        raise ValueError(f"cable kind must be one of {KINDS}, got {kind!r}")
+        raise InputError(f"cable kind must be one of {KINDS}, got {kind!r}")
     if not isinstance(damping_time, ca.SX) and not (np.isfinite(damping_time)
                                                     and damping_time >= 0):
-        raise ValueError(f"damping_time must be a finite number >= 0 s, got {damping_time!r}")
+        raise InputError(f"damping_time must be a finite number >= 0 s, got {damping_time!r}")
     lc, tp = _n(length, n), _n(preload, n)
     va = ca.SX.sym(f"{name}_va", n)   # received at the actuator end: +v_a
     vj = ca.SX.sym(f"{name}_vj", n)   # received at the joint end: -v_j
@@ -127,8 +128,8 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
             dissipation=creep + ca.sum1(lc * c3 * dq2**2 / 2) + p_d,
             ports=_flow_ports(va, vj, dF),
             signals=[("dF", dF), ("F1", tp + dF / 2), ("F2", tp - dF / 2)],
-            description=f"{n} four-element cable pairs, reduced form 2.25")
-    # per-cable form 2.23
+            description=f"{n} four-element cable pairs, reduced form eq. (2.25)")
+    # per-cable form eq. (2.23)
     s = [ca.SX.sym(f"{name}_{tag}", n) for tag in ("qc1", "qc2", "qc12", "qc22")]
     qc1, qc2, qc12, qc22 = s
     d = [-a * qc1 + b * qc2 + strain_rate, e * qc1 - b * qc2,
@@ -146,7 +147,7 @@ def cable_pair(n: int, *, length, preload, K1: float, c2: float = np.inf,
         dissipation=creep + ca.sum1(lc * c3 * (d[1]**2 + d[3]**2)) + p_d,
         ports=_flow_ports(va, vj, dF),
         signals=[("dF", dF), ("F1", tp + f1), ("F2", tp + f2)],
-        description=f"{n} four-element cable pairs, per-cable form 2.23")
+        description=f"{n} four-element cable pairs, per-cable form eq. (2.23)")
 
 
 def _flow_ports(va: ca.SX, vj: ca.SX, dF: ca.SX) -> list[Port]:
@@ -167,7 +168,7 @@ def relaxation_rates(K1: float, c2: float, K3: float, c3: float) -> np.ndarray:
     """Decay rates [1/s] of the force of a four-element cable held at constant length.
 
     The roots of s^2 + (K_1 (c_2 + c_3)/(c_2 c_3) + K_3/c_3) s + K_1 K_3 / (c_2 c_3) = 0,
-    i.e. the eigenvalues (negated) of the state matrix of 2.23 with zero input.
+    i.e. the eigenvalues (negated) of the state matrix of eq. (2.23) with zero input.
     """
     a = K1 * (c2 + c3) / (c2 * c3) + K3 / c3
     b = K1 * K3 / (c2 * c3)
@@ -178,7 +179,7 @@ def relaxation_rates(K1: float, c2: float, K3: float, c3: float) -> np.ndarray:
 def relaxation_force(t, strain: float, K1: float, c2: float, K3: float, c3: float):
     """Force [N] of one four-element cable after a strain step, length then held fixed.
 
-    Closed form of 2.23 with zero input from q_1(0) = strain, q_2(0) = 0:
+    Closed form of eq. (2.23) with zero input from q_1(0) = strain, q_2(0) = 0:
     F(t) = K_1 (k_1 exp(-s_1 t) + k_2 exp(-s_2 t)) with the rates s_i of
     :func:`relaxation_rates`, k_1 = strain (s_2 - a) / (s_2 - s_1), k_2 = strain - k_1,
     a = K_1 (c_2 + c_3) / (c_2 c_3). F(0+) = K_1 strain; the slow plateau is close to the

@@ -2,7 +2,7 @@
 element for the fibre's rate-independent hysteresis (section 6.2's next step).
 
 Per cable, strains normalised to the length l_c, deviations from the preloaded state
-(as :func:`~.cable.cable_pair`'s per-cable form 2.23):
+(as :func:`~.cable.cable_pair`'s per-cable form eq. (2.23)):
 
 * the **series chain** of Flory's model: the four-element part (spring K_1, creep damper
   c_2, Kelvin element K_3 || c_3; strains q_1 = f / K_1 and q_2) in series with the
@@ -15,7 +15,7 @@ Per cable, strains normalised to the length l_c, deviations from the preloaded s
 
   so the plastic strain grows only above the previous maximum and is never recovered; a
   cable pre-stretched to a tension it will not exceed again has de_p/dt = 0 and the model
-  *is* the four-element model (2.23).  c_p -> 0 is the ideal ratchet; c_p / K_p is the
+  *is* the four-element model eq. (2.23).  c_p -> 0 is the ideal ratchet; c_p / K_p is the
   time the plastic strain takes to catch up with a new maximum.
 * in parallel with the series chain, two optional **structural damping** elements:
   the Kelvin-Voigt dashpot tau_d K_1 (as in :func:`~.cable.cable_pair`) and a
@@ -38,6 +38,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from .ports import Component, Port, component
 
 
@@ -51,7 +52,7 @@ def _check(name: str, value, *, positive: bool = True) -> None:
     v = np.asarray(value, float)
     ok = np.all(np.isfinite(v)) and (np.all(v > 0) if positive else np.all(v >= 0))
     if not ok:
-        raise ValueError(f"{name}: expected a finite {'positive' if positive else 'non-negative'}"
+        raise InputError(f"{name}: expected a finite {'positive' if positive else 'non-negative'}"
                          f" value, got {value!r}")
 
 
@@ -87,7 +88,7 @@ def hysteretic_pair(n: int, *, length, preload, K1: float, c2: float, K3: float,
     for label, v in (("K1", K1), ("K3", K3), ("c3", c3)):
         _check(label, v)
     if not isinstance(c2, ca.SX) and not (np.isinf(c2) or c2 > 0):
-        raise ValueError(f"c2: expected a positive value or inf, got {c2!r}")
+        raise InputError(f"c2: expected a positive value or inf, got {c2!r}")
     _check("damping_time", damping_time, positive=False)
     lc, tp = _n(length, n), _n(preload, n)
     va = ca.SX.sym(f"{name}_va", n)
@@ -103,14 +104,14 @@ def hysteretic_pair(n: int, *, length, preload, K1: float, c2: float, K3: float,
         _check("c_p", cp)
         fmax = _n(fmax, n)
         if np.any(np.asarray(fmax).ravel() < np.asarray(tp).ravel() - 1e-9):
-            raise ValueError("plastic: the previous maximum tension F_max must be at least "
+            raise InputError("plastic: the previous maximum tension F_max must be at least "
                              "the preload T_p of each cable")
         e0 = (fmax - tp) / Kp
     if hysteresis is not None:
         kh, beta, gamma = hysteresis
         _check("k_h", kh)
         if not beta >= abs(gamma):
-            raise ValueError(f"Bouc-Wen: passive only for beta >= |gamma|, got beta {beta!r}, "
+            raise InputError(f"Bouc-Wen: passive only for beta >= |gamma|, got beta {beta!r}, "
                              f"gamma {gamma!r}")
     for c, sign in ((1, 1.0), (2, -1.0)):
         e_dot = sign * rate

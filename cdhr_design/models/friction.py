@@ -1,5 +1,5 @@
-"""Friction laws and friction components: screw-nut (2.22), harmonic drive (5.1),
-sliding-cable bushing (5.13).
+"""Friction laws and friction components: screw-nut eq. (2.22), harmonic drive eq. (5.1),
+sliding-cable bushing eq. (5.13).
 
 The laws are written once as functions that accept CasADi expressions or numbers, so the
 simulator, the identification fits and the feed-forward terms use the same equations.
@@ -14,6 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
 from .ports import Component, Port, component
 
 
@@ -29,7 +30,7 @@ def _dm(x, n):
 
 def screw_nut_torque(omega, F1, F2, *, mean_diameter, friction_angle, lead_angle,
                      gear_ratio, smoothing: float | None = None):
-    """Total cable load torque of the double screw-nut drive at the motor, eq. 2.22 [N m].
+    """Total cable load torque of the double screw-nut drive at the motor, eq. (2.22) [N m].
 
     For omega > 0 (the nut pulls cable 1): -(d / 2 N_g)(F1 tan(phi+alpha) + F2 tan(phi-alpha));
     for omega < 0: +(d / 2 N_g)(F1 tan(phi-alpha) + F2 tan(phi+alpha)); 0 at rest. The
@@ -57,7 +58,7 @@ def screw_nut_torque(omega, F1, F2, *, mean_diameter, friction_angle, lead_angle
 def harmonic_drive_torque(omega, *, alpha, beta):
     """Harmonic-drive friction torque acting on the motor, -alpha atan(beta omega) [N m].
 
-    Eq. 5.1 gives the magnitude law alpha atan(beta omega) [alpha in N m, beta in
+    eq. (5.1) gives the magnitude law alpha atan(beta omega) [alpha in N m, beta in
     s/rad, omega in rad/s]; the torque opposes the motion.
     """
     return -alpha * ca.atan(beta * omega)
@@ -65,7 +66,7 @@ def harmonic_drive_torque(omega, *, alpha, beta):
 
 def bushing_force(F, q, v_s, *, a1, a2, b11, b12, b21, b22, c1, c2,
                   smoothing: float | None = None):
-    """Sliding-cable bushing friction force F_a of one cable, eq. 5.13 [N].
+    """Sliding-cable bushing friction force F_a of one cable, eq. (5.13) [N].
 
     Parameters
     ----------
@@ -88,7 +89,7 @@ LAWS = ("exact", "karnopp", "tanh")
 def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_angle,
                        gear_ratio, law: str = "exact", band: float = 1e-2,
                        name: str = "friction") -> Component:
-    """Screw-nut friction as an R-component on the motor shaft (eq. 2.22).
+    """Screw-nut friction as an R-component on the motor shaft (eq. (2.22)).
 
     2.22 is the *total* cable load of the screw: it already contains the ideal
     lead torque -(d/2N_g) tan(alpha) dF ~= -N_t dF that the actuator carries as its
@@ -101,7 +102,7 @@ def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_ang
     law : str
         ``"exact"``: 2.22 with sign(omega) (0 at rest). ``"karnopp"``: 2.22 for
         |omega| >= band; inside the band the drive sticks -- the friction cancels the
-        motor's drive torque up to the breakaway torques of 2.22 (the set-valued law at
+        motor's drive torque up to the breakaway torques of eq. (2.22) (the set-valued law at
         rest, made single-valued by Karnopp's band). ``"tanh"``: sign replaced by
         tanh(omega / band). Exact and Karnopp agree outside the band; stiff integrators
         cope with Karnopp's law but not with the chattering sliding mode of the exact one
@@ -115,7 +116,7 @@ def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_ang
     (the 2.22 torque the motor feels).
     """
     if law not in LAWS:
-        raise ValueError(f"screw-nut friction law must be one of {LAWS}, got {law!r}")
+        raise InputError(f"screw-nut friction law must be one of {LAWS}, got {law!r}")
     w_in = ca.SX.sym(f"{name}_w", n)
     omega = -w_in
     F1, F2 = ca.SX.sym(f"{name}_F1", n), ca.SX.sym(f"{name}_F2", n)
@@ -139,11 +140,11 @@ def screw_nut_friction(n: int, *, ratio, mean_diameter, friction_angle, lead_ang
         name, ports=[Port("motor", "flow_in", w_in, tau, "N m", "rad/s")],
         dissipation=ca.dot(tau, w_in), signal_inputs=inputs,
         signals=[("torque", tau), ("load", load)],
-        description=f"{n} screw-nut friction elements (2.22, {law})")
+        description=f"{n} screw-nut friction elements (eq. (2.22), {law})")
 
 
 def harmonic_friction(n: int, *, alpha, beta, name: str = "friction") -> Component:
-    """Harmonic-drive friction as an R-component on the motor shaft (eq. 5.1).
+    """Harmonic-drive friction as an R-component on the motor shaft (eq. (5.1)).
 
     Port ``"motor"`` (flow_in: receives -omega_m, returns tau_f [N m]).
     """
@@ -152,12 +153,12 @@ def harmonic_friction(n: int, *, alpha, beta, name: str = "friction") -> Compone
     return component(
         name, ports=[Port("motor", "flow_in", w_in, tau, "N m", "rad/s")],
         dissipation=ca.dot(tau, w_in), signals=[("torque", tau)],
-        description=f"{n} harmonic-drive friction elements (5.1)")
+        description=f"{n} harmonic-drive friction elements eq. (5.1)")
 
 
 def bushing_friction(n: int, *, params, smoothing: float | None = None,
                      name: str = "bushing") -> Component:
-    """Sliding-cable friction (5.13) between the cable pairs and the chain.
+    """Sliding-cable friction eq. (5.13) between the cable pairs and the chain.
 
     The force reaching the joint from cable k is its tension minus its bushing friction
     F_ak, so the chain receives dF - (F_a1 - F_a2). The sliding velocity of cable 1 is
@@ -186,4 +187,4 @@ def bushing_friction(n: int, *, params, smoothing: float | None = None,
         dissipation=ca.dot(fa1 - fa2, vj),
         signal_inputs=[("q", q), ("F1", F1), ("F2", F2)],
         signals=[("Fa1", fa1), ("Fa2", fa2)],
-        description=f"{n} sliding-cable bushing friction elements (5.13)")
+        description=f"{n} sliding-cable bushing friction elements eq. (5.13)")

@@ -1,13 +1,13 @@
-"""The multibody chain as a power-port component: Hamiltonian form 2.33-2.35.
+"""The multibody chain as a power-port component: Hamiltonian form, eqs. (2.33)-(2.35).
 
 States q (joint angles [rad]) and p = M_tot(q) qdot (generalised momenta [N m s]);
 port ``"cables"`` (effort_in: dF [N] of each joint's cable pair, returns the anchor
-velocities v_j = J_l(q) qdot [m/s]); xi = J_l^T dF (2.34).
+velocities v_j = J_l(q) qdot [m/s]); xi = J_l^T dF eq. (2.34).
 
     qdot = M_tot^{-1} p
     pdot = J_l^T dF - g(q) + dT/dq |_qdot
 
-with dT/dq = 1/2 qdot^T (dM_tot/dq) qdot, the form of 2.30 that follows from
+with dT/dq = 1/2 qdot^T (dM_tot/dq) qdot, the form of eq. (2.30) that follows from
 H = 1/2 p^T M_tot^{-1} p + U(q). ``rotor_inertia`` B [kg] (diagonal, at the anchors)
 adds J_l^T B J_l to the chain inertia: the motors' inertia seen through rigid cables.
 """
@@ -81,4 +81,4 @@ def chain_component(chain: Chain, jacobian: Callable, *, rotor_inertia=None,
         state_derivative=ca.vertcat(qdot, pdot), energy=energy, ports=ports,
         signals=[("q", q), ("qdot", qdot), ("v_j", jl @ qdot),
                  ("gravity", chain.gravity_fn(q)), ("ee", ee)],
-        description=f"{n}-joint Hamiltonian chain (2.35)")
+        description=f"{n}-joint Hamiltonian chain eq. (2.35)")

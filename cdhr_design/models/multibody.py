@@ -41,6 +41,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["Chain", "CONVENTIONS"]
 
 #: Accepted DH conventions.
@@ -404,13 +406,13 @@ def _as_array(value: Any, name: str, shape: tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a numeric array of shape {shape}: {exc}") from exc
+        raise InputError(f"{name} must be a numeric array of shape {shape}: {exc}") from exc
     if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+        raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         where = f" (link index {bad[0]})" if arr.ndim >= 1 and name != "gravity" else ""
-        raise ValueError(f"{name} must be finite; non-finite entry at {tuple(bad)}{where}")
+        raise InputError(f"{name} must be finite; non-finite entry at {tuple(bad)}{where}")
     return arr
 
 
@@ -425,10 +427,10 @@ def _validate(
     joint_map: Any,
 ) -> tuple[np.ndarray, ...]:
     if not isinstance(convention, str) or convention not in CONVENTIONS:
-        raise ValueError(f"convention must be one of {CONVENTIONS}, got {convention!r}")
+        raise InputError(f"convention must be one of {CONVENTIONS}, got {convention!r}")
     dh_arr = np.array(dh, dtype=float) if not isinstance(dh, np.ndarray) else dh.astype(float)
     if dh_arr.ndim != 2 or dh_arr.shape[1] != 4 or dh_arr.shape[0] < 1:
-        raise ValueError(
+        raise InputError(
             f"dh must have shape (n_rows, 4) with n_rows >= 1 (a, alpha, d, theta_offset), "
             f"got {dh_arr.shape}"
         )
@@ -437,17 +439,17 @@ def _validate(
     mass_arr = _as_array(mass, "mass", (n,))
     for i, m in enumerate(mass_arr):
         if m < 0.0:
-            raise ValueError(f"mass must be >= 0 kg; link index {i} has mass {m}")
+            raise InputError(f"mass must be >= 0 kg; link index {i} has mass {m}")
     com_arr = _as_array(com, "com", (n, 3))
     in_arr = _as_array(inertia, "inertia", (n, 3, 3))
     for i in range(n):
         ii = in_arr[i]
         scale = max(1.0, float(np.max(np.abs(ii))))
         if not np.allclose(ii, ii.T, rtol=0.0, atol=1e-10 * scale):
-            raise ValueError(f"inertia of link index {i} must be symmetric, got\n{ii}")
+            raise InputError(f"inertia of link index {i} must be symmetric, got\n{ii}")
         ii = 0.5 * (ii + ii.T)
         if np.min(np.linalg.eigvalsh(ii)) < -1e-12 * scale:
-            raise ValueError(
+            raise InputError(
                 f"inertia of link index {i} must be positive semi-definite, eigenvalues "
                 f"{np.linalg.eigvalsh(ii)}"
             )
@@ -462,18 +464,18 @@ def _validate(
             or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9)
             or np.linalg.det(rot) <= 0.0
         ):
-            raise ValueError("tool must be a rigid homogeneous transform (rotation in SO(3))")
+            raise InputError("tool must be a rigid homogeneous transform (rotation in SO(3))")
     if joint_map is None:
         e_arr = np.eye(n)
     else:
         e_arr = np.array(joint_map, dtype=float)
         if e_arr.ndim != 2 or e_arr.shape[0] != n or e_arr.shape[1] < 1:
-            raise ValueError(
+            raise InputError(
                 f"joint_map must have shape (n_rows, n_q) = ({n}, n_q), got {e_arr.shape}"
             )
         e_arr = _as_array(e_arr, "joint_map", e_arr.shape)
         if np.linalg.matrix_rank(e_arr) < e_arr.shape[1]:
-            raise ValueError("joint_map must have full column rank (every q must drive a row)")
+            raise InputError("joint_map must have full column rank (every q must drive a row)")
     return dh_arr, mass_arr, com_arr, in_arr, g_arr, tool_arr, e_arr
 
 
@@ -523,7 +525,7 @@ def _build_joints(
 def _as_vec(value: Any, n: int, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.shape != (n,):
-        raise ValueError(f"{name} must have {n} entries, got shape {np.shape(value)}")
+        raise InputError(f"{name} must have {n} entries, got shape {np.shape(value)}")
     return arr
 
 
@@ -800,7 +802,7 @@ class Chain:
         """Hamiltonian (port-based) equations of motion as SX expressions.
 
         ``qdot = M(q)^{-1} p`` and ``pdot = xi - g(q) + dT/dq(q, qdot)`` (dissertation
-        eq. 2.30/2.33), where ``dT/dq`` is the gradient of ``1/2 qd^T M(q) qd`` at fixed
+        eqs. (2.30), (2.33)), where ``dT/dq`` is the gradient of ``1/2 qd^T M(q) qd`` at fixed
         ``qd``; it equals ``-dT/dq`` at fixed ``p``, so ``pdot = xi - dH/dq`` with
         ``H = T + U``.
 

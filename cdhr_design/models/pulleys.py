@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import casadi as ca
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import InputError, ModelError
 from .ports import Component, Port, component
 
 
@@ -42,18 +42,18 @@ def pulley_component(n: int, tables: Mapping[int, tuple[np.ndarray, np.ndarray]]
         joint angle, set it to q at the start), signals ``torque`` [N m].
     """
     if not tables:
-        raise ValueError("pulley_component: no pulley tables given")
+        raise InputError("pulley_component: no pulley tables given")
     f = ca.SX.sym(f"{name}_f", n)
     th = ca.SX.sym(f"{name}_theta", n)
     energy = ca.SX(0)
     tau = [ca.SX(0)] * n
     for i, (grid, torque) in tables.items():
         if not 0 <= i < n:
-            raise ValueError(f"pulley on joint index {i}: the chain has {n} joints")
+            raise InputError(f"pulley on joint index {i}: the chain has {n} joints")
         grid, torque = np.asarray(grid, float), np.asarray(torque, float)
         if grid.ndim != 1 or grid.size < 4 or grid.shape != torque.shape or \
                 np.any(np.diff(grid) <= 0) or not np.all(np.isfinite(torque)):
-            raise ValueError(f"pulley on joint index {i}: expected increasing angles and "
+            raise InputError(f"pulley on joint index {i}: expected increasing angles and "
                              "finite torques of the same length (>= 4 samples)")
         pot = -np.concatenate([[0.0], np.cumsum(0.5 * (torque[1:] + torque[:-1])
                                                 * np.diff(grid))])

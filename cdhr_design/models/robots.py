@@ -1,4 +1,4 @@
-"""Ready assemblies: the full robot model 2.40 for any parameter set.
+"""Ready assemblies: the full robot model eq. (2.40) for any parameter set.
 
 ``build(robot, cable=..., actuator=..., friction=...)`` joins, per Fig. 2.9,
 
@@ -6,7 +6,7 @@
                  |                            |  F1, F2 (signals)
                  +--(shaft: tau_f, w)-- friction
 
-with an optional bushing-friction element between the cables and the chain (5.13).
+with an optional bushing-friction element between the cables and the chain eq. (5.13).
 The same robot can be built with any cable model and actuator model; the rigid cable
 lumps the motor inertia into the chain (J_l^T J_m / N_t^2 J_l) since an inertia on each
 side of an inextensible link would be in derivative causality.
@@ -14,11 +14,12 @@ side of an inextensible link would be in derivative causality.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
+from ..errors import InputError, ModelError
 from ..params import Robot, load_robot
 from ..params.schema import fingerprint
 from . import actuator as act
@@ -49,13 +50,13 @@ class ModelOptions:
     actuator : str
         One of :data:`ACTUATOR_MODELS` (default the full DC motor, 2.17).
     friction : bool
-        Include the actuator friction of the parameter set (screw-nut 2.22 or harmonic
-        drive 5.1).
+        Include the actuator friction of the parameter set (screw-nut eq. (2.22) or harmonic
+        drive eq. (5.1)).
     bushing : bool
-        Include sliding-cable bushing friction (5.13), if the set has its parameters.
+        Include sliding-cable bushing friction eq. (5.13), if the set has its parameters.
     friction_law : str
-        Screw-nut friction law: ``"exact"`` (2.22 with sign(), the default of the
-        model), ``"karnopp"`` (2.22 outside a velocity band, sticking inside: what the
+        Screw-nut friction law: ``"exact"`` (eq. (2.22) with sign(), the default of the
+        model), ``"karnopp"`` (eq. (2.22) outside a velocity band, sticking inside: what the
         simulator uses, see :func:`for_simulation`) or ``"tanh"`` (smoothed sign).
     friction_band : float
         Karnopp band / tanh width [rad/s of the motor].
@@ -72,7 +73,7 @@ class ModelOptions:
         [N m]) tables (:func:`~cdhr_design.models.pulleys.pulley_component`).
     symbolic_cable : bool
         Leave the cable material K1, c2, K3, c3 and the damping time tau_d as a CasADi
-        symbol (``meta["parameters"]``, names in ``meta["parameter_names"]``): one model
+        symbol (``system.parameters``, names in ``system.parameter_names``): one model
         serves every sample of a Table A.2 sweep.  Such a System has free symbols; use it
         through tools that take the parameters as an input
         (:func:`~cdhr_design.simulation.sampled.simulate_sampled`).
@@ -91,10 +92,43 @@ class ModelOptions:
     symbolic_cable: bool = False
 
 
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """What a robot :class:`System` was built from (``system.robot_model``).
+
+    Attributes
+    ----------
+    robot : Robot
+        The parameter set (SI units).
+    options : ModelOptions
+        The subsystem variants chosen.
+    chain : Chain
+        The multibody chain of eqs. (2.33)-(2.35) (numeric M(q), g(q), kinematics).
+    """
+
+    robot: Robot
+    options: ModelOptions
+    chain: Chain
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints."""
+        return self.robot.n_joints
+
+
+def robot_model_of(system: System) -> RobotModel:
+    """``system.robot_model``, or an :class:`~cdhr_design.errors.InputError` naming the
+    system when it was not built by :func:`build`."""
+    if system.robot_model is None:
+        raise InputError(f"system {system.name!r} is not a robot model (build it with "
+                         "cdhr_design.models.robots.build)")
+    return system.robot_model
+
+
 def cable_model_of(robot: Robot) -> str:
     """The cable model the robot's material calls for: ``"flory"`` when it has Flory's
     part (K_p, c_p), ``"hysteretic"`` when it has a Bouc-Wen element, else the reduced
-    four-element pair (2.25)."""
+    four-element pair eq. (2.25)."""
     mat = robot.cable_material
     if mat.Kp is not None and mat.cp is not None:
         return "flory"
@@ -115,13 +149,13 @@ def _hysteretic_cables(robot: Robot, kind: str, material, tau_d):
     plastic = None
     if kind == "flory":
         if mat.Kp is None or mat.cp is None:
-            raise ValueError(f"cable='flory': the material {mat.name!r} of {robot.name} has no "
+            raise ModelError(f"cable='flory': the material {mat.name!r} of {robot.name} has no "
                              "Flory parameters ([material] Kp_N and cp_Ns); identify them "
                              "(cdhr identify cable-damping) or set them")
         fmax = cables.preload if cables.prestretch is None else cables.prestretch
         plastic = (mat.Kp, mat.cp, fmax)
     elif not have_h:
-        raise ValueError(f"cable='hysteretic': the material {mat.name!r} of {robot.name} has "
+        raise ModelError(f"cable='hysteretic': the material {mat.name!r} of {robot.name} has "
                          "no Bouc-Wen element ([material] hysteresis_stiffness_N, "
                          "hysteresis_beta, hysteresis_gamma)")
     return hysteretic_pair(robot.n_joints, length=cables.length, preload=cables.preload,
@@ -170,7 +204,7 @@ def _dh_transform(convention: str, a: float, alpha: float, d: float, theta: floa
 
 
 def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> System:
-    """Assemble the model 2.40 of ``robot`` with the chosen subsystem variants.
+    """Assemble the model eq. (2.40) of ``robot`` with the chosen subsystem variants.
 
     Parameters
     ----------
@@ -183,7 +217,8 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
     -------
     System
         Components ``actuator``, ``cables``, ``chain`` and, when present, ``friction``
-        and ``bushing``. ``system.meta`` holds the robot and the options.
+        and ``bushing``. ``system.robot_model`` holds the robot, the options and the
+        chain; a symbolic cable puts its parameters in ``system.parameters``.
 
     Examples
     --------
@@ -196,15 +231,15 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
     if kw:
         opts = ModelOptions(**{**opts.__dict__, **kw})
     if opts.cable not in CABLE_MODELS:
-        raise ValueError(f"cable model must be one of {CABLE_MODELS}, got {opts.cable!r}")
+        raise InputError(f"cable model must be one of {CABLE_MODELS}, got {opts.cable!r}")
     if opts.actuator not in ACTUATOR_MODELS:
-        raise ValueError(f"actuator model must be one of {ACTUATOR_MODELS}, got "
+        raise InputError(f"actuator model must be one of {ACTUATOR_MODELS}, got "
                          f"{opts.actuator!r}")
     n = robot.n_joints
     rigid = opts.cable == "rigid"
     kind = opts.actuator
     if rigid and kind not in ("dc_motor", "force_source"):
-        raise ValueError(f"actuator model {kind!r} cannot drive a rigid cable (its inertia "
+        raise ModelError(f"actuator model {kind!r} cannot drive a rigid cable (its inertia "
                          "would be in derivative causality); use 'dc_motor' or "
                          "'force_source', or an elastic cable")
     if rigid and kind == "dc_motor":
@@ -213,7 +248,7 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
     if kind == "force_source":
         friction_kind = "none"
     if rigid and friction_kind == "screw_nut":
-        raise ValueError("the screw-nut friction 2.22 depends on the cable tensions, which a "
+        raise ModelError("the screw-nut friction eq. (2.22) depends on the cable tensions, which a "
                          "rigid cable makes algebraic in the friction itself (an algebraic "
                          "loop); use an elastic cable model or friction=False")
     m = robot.motor
@@ -230,7 +265,7 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
     params = None
     if opts.symbolic_cable:
         if not all(np.isfinite(v) for v in material):
-            raise ValueError(f"symbolic_cable: robot {robot.name!r} has a non-finite cable "
+            raise InputError(f"symbolic_cable: robot {robot.name!r} has a non-finite cable "
                              f"parameter (K1, c2, K3, c3 = {material}); the symbolic model "
                              "needs the four-element material")
         params = ca.SX.sym("cable_material", 5)
@@ -271,7 +306,7 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
         bonds.append(("pulleys.chain", "chain.torque"))
     if opts.bushing:
         if robot.bushing_friction is None:
-            raise ValueError(f"robot {robot.name!r} has no [bushing_friction] parameters")
+            raise ModelError(f"robot {robot.name!r} has no [bushing_friction] parameters")
         comps.append(fri.bushing_friction(n, params=robot.bushing_friction,
                                           smoothing=opts.bushing_smoothing))
         bonds += [("cables.joint", "bushing.cable"), ("bushing.joint", "chain.cables")]
@@ -280,13 +315,10 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
     else:
         bonds.append(("cables.joint", "chain.cables"))
     sys_ = assemble(robot.name, comps, bonds=bonds, links=links)
-    sys_.meta.update(robot=robot, options=opts, n_joints=n, chain=chain)
-    if params is not None:
-        sys_.meta["parameters"] = params
-        sys_.meta["parameter_names"] = tuple(f"cable_material.{k}"
-                                             for k in ("K1", "c2", "K3", "c3",
-                                                       "damping_time"))
-    return sys_
+    names = () if params is None else tuple(
+        f"cable_material.{k}" for k in ("K1", "c2", "K3", "c3", "damping_time"))
+    return replace(sys_, parameters=params, parameter_names=names,
+                   robot_model=RobotModel(robot=robot, options=opts, chain=chain))
 
 
 def state_at(system: System, q=None, qdot=None) -> np.ndarray:
@@ -296,7 +328,8 @@ def state_at(system: System, q=None, qdot=None) -> np.ndarray:
     momenta are M(q) qdot of the rigid chain (without a rigid cable's rotor inertia).
     """
     x = system.zero_state()
-    n = system.meta["n_joints"]
+    model = robot_model_of(system)
+    n = model.n_joints
     q = np.zeros(n) if q is None else np.asarray(q, dtype=float)
     sl = system.component_states["chain"]
     idx = np.arange(sl.start, sl.stop)
@@ -305,6 +338,6 @@ def state_at(system: System, q=None, qdot=None) -> np.ndarray:
         ps = system.component_states["pulleys"]
         x[ps.start:ps.stop] = q
     if qdot is not None:
-        chain = system.meta.get("chain") or chain_of(system.meta["robot"])
+        chain = model.chain
         x[idx[n:]] = chain.mass_matrix(q) @ np.asarray(qdot, dtype=float)
     return x

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import InputError, SolverError
+
+if TYPE_CHECKING:
+    from .robots import RobotModel
 
 
 class EquilibriumError(SolverError):
@@ -36,6 +40,17 @@ class System:
         flow (``"cables.actuator.effort"``).
     component_states : dict
         Component name -> slice of its states in ``x``.
+    components : tuple of str
+        Component names, in assembly order.
+    parameters : ca.SX or None
+        Symbolic parameters the expressions depend on besides ``x`` and ``u`` (a robot
+        built with ``symbolic_cable=True``: the cable material's K1, c2, K3, c3, tau_d),
+        given values when the model is evaluated or simulated; None for none.
+    parameter_names : tuple of str
+        Names of ``parameters`` (``"cable_material.K1"``, ...).
+    robot_model : RobotModel or None
+        What a robot System was built from (:func:`cdhr_design.models.robots.build`):
+        the parameter set, the build options, the chain; None for other assemblies.
     """
 
     name: str
@@ -50,7 +65,9 @@ class System:
     outputs: dict[str, ca.SX]
     component_states: dict[str, slice]
     components: tuple[str, ...] = ()
-    meta: dict = field(default_factory=dict)
+    parameters: ca.SX | None = None
+    parameter_names: tuple[str, ...] = ()
+    robot_model: RobotModel | None = None
 
     # -- sizes and names -------------------------------------------------------------
     @property
@@ -131,10 +148,10 @@ class System:
         x = np.asarray(x, dtype=float).reshape(-1)
         u = np.zeros(self.nu) if u is None else np.asarray(u, dtype=float).reshape(-1)
         if x.size != self.nx:
-            raise ValueError(f"system {self.name!r}: state has {x.size} entries, expected "
+            raise InputError(f"system {self.name!r}: state has {x.size} entries, expected "
                              f"{self.nx}")
         if u.size != self.nu:
-            raise ValueError(f"system {self.name!r}: input has {u.size} entries, expected "
+            raise InputError(f"system {self.name!r}: input has {u.size} entries, expected "
                              f"{self.nu} ({', '.join(self.input_names)})")
         return x, u
 

@@ -86,11 +86,42 @@ def resolve(name_or_path: str | Path) -> Path:
 
 def read_toml(path: Path) -> dict[str, Any]:
     """Parse a TOML file, turning syntax errors into a one-line ParameterError."""
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        size = 0                                    # read_text names the problem
+    if size > MAX_TOML_BYTES:
+        raise ParameterError(f"{path}: {size / 1e6:.1f} MB is too large for a parameter "
+                             f"file (at most {MAX_TOML_BYTES / 1e6:g} MB)")
     text = read_text(path, ParameterError, "TOML")
     try:
-        return tomllib.loads(text)
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ParameterError(f"{path}: not a parameter file: nested deeper than the parser "
+                             "can follow") from None
+    depth = _depth(doc)
+    if depth > MAX_DEPTH:
+        raise ParameterError(f"{path}: tables or arrays nested more than {MAX_DEPTH} deep "
+                             "(not a parameter file)")
+    return doc
+
+
+#: limits of a parameter file: its size and how deep tables and arrays may nest (the
+#: deepest built-in use is [robot.cable_material] holding a 2-D array: 4 levels)
+MAX_TOML_BYTES = 10_000_000
+MAX_DEPTH = 8
+
+
+def _depth(obj: Any, level: int = 0) -> int:
+    if level > MAX_DEPTH:
+        return level
+    if isinstance(obj, dict):
+        return max([_depth(v, level + 1) for v in obj.values()], default=level + 1)
+    if isinstance(obj, list):
+        return max([_depth(v, level + 1) for v in obj], default=level + 1)
+    return level
 
 
 def load(name_or_path: str | Path) -> Robot | CableMaterial:
@@ -121,6 +152,28 @@ def load(name_or_path: str | Path) -> Robot | CableMaterial:
         return _check_material(_parse_dataclass(CableMaterial, doc["material"], path,
                                                 "material", {}), path, "material")
     return _parse_robot(doc, path)
+
+
+def _load_material(name: str, robot_path: Path) -> CableMaterial:
+    """The cable-material set a robot file names (a built-in name or a file). Only a
+    material file is read: a name that resolves to a robot file (the robot file itself,
+    say) is refused instead of followed, so no chain of references can recurse."""
+    where = f"{robot_path}: [robot] cable_material: {name!r}"
+    try:
+        mpath = resolve(name)
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
+    if mpath.resolve() == Path(robot_path).resolve():
+        raise ParameterError(f"{where}: names this robot file itself; expected a cable "
+                             "material set")
+    doc = read_toml(mpath)
+    if "material" not in doc or "robot" in doc:
+        raise ParameterError(f"{where}: is not a cable material set (a [material] table)")
+    extra = set(doc) - {"material"}
+    if extra:
+        raise ParameterError(f"{mpath}: [{sorted(extra)[0]}]: unknown section")
+    return _check_material(_parse_dataclass(CableMaterial, doc["material"], mpath,
+                                            "material", {}), mpath, "material")
 
 
 def _check_material(mat: CableMaterial, path: Path, section: str) -> CableMaterial:
@@ -173,10 +226,7 @@ def _parse_robot(doc: dict, path: Path) -> Robot:
               for name, (cls, _req) in _SECTIONS.items() if name in doc}
     material = head["cable_material"]
     if isinstance(material, str):
-        mat = load(material)
-        if not isinstance(mat, CableMaterial):
-            raise ParameterError(f"{path}: [robot] cable_material: {material!r} is not a "
-                                 "cable material set")
+        mat = _load_material(material, path)
     else:
         mat = _check_material(_parse_dataclass(CableMaterial, material, path,
                                                "robot.cable_material", {}), path,
@@ -345,11 +395,13 @@ def _parse_dataclass(cls: type, table: Any, path: Path, section: str, sizes: dic
         if sign == "nonnegative" and np.any(arr < 0):
             raise ParameterError(f"{where}: expected a non-negative value, got "
                                  f"{_first_bad(arr, arr < 0)}")
-        if isinstance(value, np.ndarray):
-            value = value * factor
-            value.setflags(write=False)
-        else:
-            value = value * factor
+        with np.errstate(over="ignore", under="ignore"):     # judged just below
+            if isinstance(value, np.ndarray):
+                value = value * factor
+                value.setflags(write=False)
+            else:
+                value = value * factor
+        _check_magnitude(np.asarray(value, dtype=float), where, quantity)
         values[f.name] = value
     if remaining:
         key = next(iter(remaining))
@@ -359,6 +411,28 @@ def _parse_dataclass(cls: type, table: Any, path: Path, section: str, sizes: dic
         raise ParameterError(f"{path}: [{section}] {key}: unknown field (known: "
                              f"{', '.join(known)})"[:400])
     return cls(**values)
+
+
+#: magnitudes a physical parameter can have in SI units: a non-zero value outside
+#: [MIN, MAX] is a typo or an overflow (1e306 becomes inf after a unit conversion; 1e-300
+#: makes a model's time constants absurd). The built-in sets span 1.2e-6 kg m^2 (a gearbox
+#: inertia) to 2.7e11 Pa (Zylon's Young modulus).
+MAGNITUDE_MIN, MAGNITUDE_MAX = 1e-15, 1e15
+
+
+def _check_magnitude(arr: np.ndarray, where: str, quantity: str) -> None:
+    """Refuse a non-finite value, or a non-zero one outside the physical range, after
+    the unit conversion (so ``ki_V_mAs = 1e306`` is caught although it is finite as
+    given)."""
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{where}: {_first_bad(arr, ~np.isfinite(arr)):g} after "
+                             f"conversion to {quantity}: expected a finite number")
+    mag = np.abs(arr)
+    bad = (mag > MAGNITUDE_MAX) | ((mag > 0) & (mag < MAGNITUDE_MIN))
+    if np.any(bad):
+        raise ParameterError(f"{where}: {_first_bad(arr, bad):g} {quantity} is outside the "
+                             f"range a physical parameter can have (|value| between "
+                             f"{MAGNITUDE_MIN:g} and {MAGNITUDE_MAX:g} in SI units, or 0)")
 
 
 def _first_bad(arr: np.ndarray, mask: np.ndarray) -> float:

@@ -44,7 +44,7 @@ def numeric_fields(cls) -> list:
 
 @dataclass(frozen=True, eq=False)
 class Motor:
-    """Geared DC motor of one linear actuator (eq. 2.17; Tables A.4, A.5)."""
+    """Geared DC motor of one linear actuator (eq. (2.17); Tables A.4, A.5)."""
 
     resistance: np.ndarray = p("ohm", "winding resistance R_m")
     inductance: np.ndarray = p("H", "winding inductance L_m")
@@ -70,7 +70,7 @@ class Driver:
 
 @dataclass(frozen=True, eq=False)
 class ScrewNut:
-    """Screw-nut (or ball-screw) drive of a linear actuator (eqs. 2.17, 2.22)."""
+    """Screw-nut (or ball-screw) drive of a linear actuator (eqs. (2.17), (2.22))."""
 
     pitch: np.ndarray = p("m_rev", "screw lead p per revolution")
     mean_diameter: np.ndarray = p("m", "mean thread diameter d", required=False,
@@ -83,7 +83,7 @@ class ScrewNut:
 
 @dataclass(frozen=True, eq=False)
 class HarmonicFriction:
-    """Harmonic-drive viscous friction tau_f = alpha atan(beta omega_m) (eq. 5.1, Table 5.2)."""
+    """Harmonic-drive viscous friction tau_f = alpha atan(beta omega_m) (eq. (5.1), Table 5.2)."""
 
     alpha: np.ndarray = p("Nm", "friction amplitude alpha")
     beta: np.ndarray = p("s_rad", "velocity shape factor beta")
@@ -95,7 +95,7 @@ class HarmonicFriction:
 
 @dataclass(frozen=True, eq=False)
 class BushingFriction:
-    """Sliding-cable bushing friction, eq. 5.13, Table 5.3: one column per cable (1, 2)."""
+    """Sliding-cable bushing friction, eq. (5.13), Table 5.3: one column per cable (1, 2)."""
 
     a1: np.ndarray = p("N", "static force a_1 (v_s > 0)", sign="any", shape="pair")
     a2: np.ndarray = p("N", "static force a_2 (v_s < 0)", sign="any", shape="pair")
@@ -240,14 +240,40 @@ class Cables:
 
 @dataclass(frozen=True, eq=False)
 class Routing:
-    """Cable routing J_l: diagonal pulley radii (planar prototype) or coupled (5.7, 5.8)."""
+    """Cable routing J_l: diagonal pulley radii (planar prototype) or coupled
+    (eqs. (5.7), (5.8))."""
 
     kind: str = text("routing type", choices=("diagonal", "coupled"))
     radius: np.ndarray = p("m", "pulley radius r of each joint (diagonal routing)",
                            required=False, default=None)
     coupling: np.ndarray = p("m", "r_ji at [i, j]: distance of cable i from line k_j, "
-                             "lower triangular cables x joints (coupled routing, eq. 5.7)",
+                             "lower triangular cables x joints (coupled routing, eq. (5.7))",
                              sign="any", shape="matrix", required=False, default=None)
+
+    def jacobian(self, q: np.ndarray | None = None) -> np.ndarray:
+        """J_l(q) [m/rad]: cable-anchor velocities per joint velocity, numeric (numpy).
+
+        The one implementation of J_l: diagonal routing (section 1.2.1, cables on the
+        neutral axis over pulleys of radius r_i) ``J_l = diag(r)`` for every q; coupled
+        routing (eq. (5.8)) ``J_l[i, j] = r_ji cos(q_j)`` for j <= i, the derivative of
+        the anchor displacement of eq. (5.7).  :mod:`cdhr_design.models.routing` calls it
+        for numeric q and writes the same expression for symbolic q.
+
+        Parameters
+        ----------
+        q : array_like, optional
+            (n,) joint angles [rad] (coupled routing only; default zero).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n) J_l [m/rad].
+        """
+        if self.kind == "diagonal":
+            return np.diag(np.asarray(self.radius, dtype=float))
+        c = np.tril(np.asarray(self.coupling, dtype=float))
+        q = np.zeros(c.shape[1]) if q is None else np.asarray(q, dtype=float).reshape(-1)
+        return c * np.cos(q)[None, :]
 
 
 @dataclass(frozen=True, eq=False)
@@ -296,7 +322,7 @@ class Robot:
         """Total ratio N_t = p / (2 pi N_g) in m/rad: nut speed per motor speed.
 
         The text's N_s = 2 pi p is read as its inverse, p / (2 pi) [m/rad], the only
-        reading that makes eq. 2.17 dimensionally right (v_a [m/s] = N_t omega_m).
+        reading that makes eq. (2.17) dimensionally right (v_a [m/s] = N_t omega_m).
         """
         return self.screw.pitch / (2.0 * np.pi * self.motor.gear_ratio)
 
@@ -307,12 +333,9 @@ class Robot:
         return self.motor.inertia + (0.0 if jg is None else jg)
 
     def cable_jacobian_matrix(self, q: np.ndarray | None = None) -> np.ndarray:
-        """J_l(q) [m/rad]: anchor-point velocities per joint velocity (2.34, 5.8)."""
-        n = self.n_joints
-        if self.routing.kind == "diagonal":
-            return np.diag(self.routing.radius)
-        q = np.zeros(n) if q is None else np.asarray(q, dtype=float)
-        return np.tril(self.routing.coupling * np.cos(q)[None, :])
+        """J_l(q) [m/rad] at joint angles ``q`` [rad] (default zero): anchor-point
+        velocities per joint velocity, eq. (5.8) (:meth:`Routing.jacobian`)."""
+        return self.routing.jacobian(q)
 
 
 def fingerprint(obj, skip: tuple[str, ...] = (), _prefix: str = "") -> bytes:

@@ -1,6 +1,7 @@
-"""Figure of a whole-arm design against the per-joint design it started from: per design
-model (poses x cable damping), the coupled closed loop's least damping ratio and the
-stable band of the common inner-gain scale, with the acceptance lines."""
+"""Figures of the coupled closed loop: a whole-arm design against the per-joint design it
+started from, and one design's verification -- per design model (poses x cable damping)
+the least damping ratio and the stable band of the common inner-gain scale, with the
+acceptance lines."""
 
 from __future__ import annotations
 
@@ -8,16 +9,13 @@ import numpy as np
 
 from .save import save_figure
 
-__all__ = ["plot_arm_design"]
+__all__ = ["plot_arm_design", "plot_coupled_verification"]
 
 
 def plot_arm_design(result, path=None):
     """Two panels for an :class:`~cdhr_design.validation.arm.ArmDesignResult`: least
     damping [-] and stable inner-gain scales [-] per model, arm design and per-joint
     start; returns the Figure and saves it to ``path`` if given."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     k = np.arange(1, len(result.labels) + 1)
@@ -57,6 +55,48 @@ def plot_arm_design(result, path=None):
                  f"{'PASSED' if result.passed else 'not met'}", fontsize=10)
     fig.tight_layout()
     if path is not None:                       # save_figure creates the folder
+        save_figure(fig, path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def plot_coupled_verification(verification, path=None, *, title: str = ""):
+    """Two panels for a :class:`~cdhr_design.validation.arm.CoupledVerification`: least
+    damping ratio [-] per model with the acceptance line, and (when computed) the stable
+    band of the common inner-gain scale [-]; returns the Figure and saves it to ``path``
+    if given."""
+    import matplotlib.pyplot as plt
+
+    k = np.arange(1, len(verification.labels) + 1)
+    margin = verification.margin
+    fig, axes = plt.subplots(2 if margin is not None else 1, 1, sharex=True, squeeze=False,
+                             figsize=(8, 5.2 if margin is not None else 3.0))
+    ax1 = axes[0, 0]
+    ax1.plot(k, verification.damping, "o", color="#2f7d2f", ms=4, label="least damping")
+    ax1.axhline(verification.damping_required, color="k", lw=0.8, ls="--",
+                label=f"required {verification.damping_required:g}")
+    ax1.axhline(0.0, color="#888", lw=0.6)
+    ax1.set_yscale("symlog", linthresh=1e-2)
+    ax1.set_ylabel("least damping ratio [-]")
+    ax1.legend(fontsize=8, loc="upper left")
+    ax1.grid(True, alpha=0.3)
+    if margin is not None:
+        ax2 = axes[1, 0]
+        lo = np.where(np.isfinite(margin.lower), margin.lower, np.nan)
+        hi = np.where(np.isfinite(margin.upper), margin.upper, np.nan)
+        ax2.vlines(k, lo, hi, color="#2f7d2f", lw=3, label="stable scales")
+        ax2.axhline(1.0, color="k", lw=0.8, label="as designed")
+        ax2.axhline(verification.scale_required, color="k", lw=0.8, ls="--",
+                    label=f"required up to {verification.scale_required:g}")
+        ax2.set_yscale("log")
+        ax2.set_ylabel("inner-gain scale [-]")
+        ax2.legend(fontsize=8, loc="lower right", ncol=3)
+        ax2.grid(True, which="both", alpha=0.3)
+    axes[-1, 0].set_xlabel("model")
+    verdict = "PASSED" if verification.passed else "not met"
+    fig.suptitle(title or f"coupled closed loop: {verdict}", fontsize=10)
+    fig.tight_layout()
+    if path is not None:
         save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

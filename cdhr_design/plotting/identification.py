@@ -1,4 +1,8 @@
-"""Figures of identification fits: data, fit, 95 % confidence band, residuals."""
+"""Figures of identification fits: data, fit, 95 % confidence band, residuals.
+
+The functions draw what a :class:`~cdhr_design.identification.result.FitResult` carries
+(its ``data``: measurements, fitted values, model curves and bands computed by the fit);
+they compute nothing of the model."""
 
 from __future__ import annotations
 
@@ -6,12 +10,22 @@ import numpy as np
 
 from .save import save_figure
 
+__all__ = ["plot_fit"]
+
 
 def plot_fit(result, path=None):
-    """Draw a FitResult (the layout depends on what was identified)."""
-    import matplotlib
+    """Draw a FitResult (the layout depends on what was identified, ``result.kind``).
 
-    matplotlib.use("Agg")
+    Parameters
+    ----------
+    result : FitResult
+    path : str or Path, optional
+        File to save the figure to (PNG, SVG, PDF); the figure is then closed.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
 
     if result.kind == "harmonic":
@@ -30,13 +44,11 @@ def plot_fit(result, path=None):
 
 
 def _harmonic(plt, result):
-    from ..identification.harmonic import band
-
     d = result.data
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
                            gridspec_kw={"height_ratios": [3, 1]})
-    w = np.linspace(d["speed"].min(), d["speed"].max(), 400)
-    y, half = band(result, w)
+    curve = d["curve"]
+    w, y, half = curve["speed"], curve["torque"], curve["half_width"]
     ax[0].errorbar(d["speed"], 1e3 * d["torque"], yerr=1e3 * d["torque_std"], fmt="o",
                    ms=4, capsize=2, label="plateau mean +- std")
     ax[0].plot(w, 1e3 * y, label="fit c_m w + alpha atan(beta w)")
@@ -101,7 +113,7 @@ def _cable(plt, result):
         ax[0, 1].plot(s["t"], s["fitted"], "-", color=line.get_color(), lw=1)
         ax[1, 1].plot(s["t"], s["force"] - s["fitted"], ".", ms=1, color=line.get_color())
     ax[0, 1].set_ylabel("force [N]")
-    ax[0, 1].set_title("step 2: response of 2.23 fitted (c2, K3, c3)")
+    ax[0, 1].set_title("step 2: response of eq. (2.23) fitted (c2, K3, c3)")
     ax[1, 1].set_xlabel("time [s]")
     ax[1, 1].set_ylabel("residual [N]")
     for x in ax.ravel():

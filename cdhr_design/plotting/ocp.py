@@ -1,4 +1,5 @@
-"""Figures of the optimal-control plans: Fig. 1.3 (rigid vs elastic-aware plan)."""
+"""Figures of the optimal-control plans: Fig. 1.3 (rigid vs elastic-aware plan), an OCP
+plan's voltages and predicted deviation, a closed-loop replay's deviation."""
 
 from __future__ import annotations
 
@@ -34,23 +35,17 @@ def plot_elasticity_comparison(result, *, snapshots: int = 4, path=None, title=N
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline"):
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     from ..models.robots import chain_of
-    from ..params import load_robot
+    from ..trajectory.geometry import frame_origins
 
     ref = result.reference
-    chain = chain_of(load_robot(ref.robot))
+    chain = chain_of(ref.robot)
     base = np.asarray(ref.base, float)
 
     def points(q):
-        frames = chain.frame_poses(q)
-        pts = np.vstack([np.zeros(3)] + [f[:3, 3] for f in frames])
-        return pts @ base[:3, :3].T + base[:3, 3]
+        return frame_origins(chain, q, base)
 
     runs = (("rigid-model plan", result.rigid, "tab:red"),
             ("elastic-aware plan (OCP)", result.elastic, "tab:blue"))
@@ -104,6 +99,79 @@ def plot_elasticity_comparison(result, *, snapshots: int = 4, path=None, title=N
     fig.suptitle(title or f"{ref.name}: plans executed open loop on the elastic robot "
                  f"(factor {result.factor_path:.3g} along the path, "
                  f"{result.factor_target:.3g} at the target)", fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, dpi=130)
+    return fig
+
+
+def plot_ocp_result(result, *, path=None, title=None):
+    """An optimal plan: the voltages [V] against time [s] (as held between the grid
+    points) and the predicted end-effector deviation [mm].
+
+    Parameters
+    ----------
+    result : OcpResult
+    path : str or Path, optional
+        File to save the figure to.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    where = "post" if result.hold == "zero" else None
+    for i, name in enumerate(result.input_names):
+        if where:
+            ax.step(result.t, result.u[:, i], where=where, lw=1.0, label=name)
+        else:
+            ax.plot(result.t, result.u[:, i], lw=1.0, label=name)
+    ax.set_ylabel("voltage [V]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    ax2.plot(result.t, 1e3 * result.deviation, color="tab:blue",
+             label=f"predicted: RMS {1e3 * result.rms_deviation:.3g} mm")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("end-effector deviation [mm]")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=7, loc="best")
+    fig.suptitle(title or f"optimal plan: {result.method}", fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, dpi=130)
+    return fig
+
+
+def plot_closed_loop(replay, *, path=None, title=None):
+    """A plan followed by the cascade: the end-effector deviation [mm] against time [s].
+
+    Parameters
+    ----------
+    replay : ClosedLoopReplay
+    path : str or Path, optional
+        File to save the figure to.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(replay.t, 1e3 * replay.deviation, color="tab:blue",
+            label=f"RMS {1e3 * replay.rms_deviation:.3g} mm along the path, "
+                  f"{1e3 * replay.target_deviation:.3g} mm at the target")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("end-effector deviation [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.suptitle(title or f"closed loop: {replay.source}", fontsize=9)
     fig.tight_layout()
     if path is not None:
         save_figure(fig, path, dpi=130)

@@ -1,4 +1,7 @@
-"""Figures of the non-circular pulley designs (Figs. 4.4-4.9). Matplotlib is imported lazily."""
+"""Figures of the non-circular pulley designs (Figs. 4.4-4.9). Matplotlib is imported lazily.
+
+The functions draw what the design results carry (profiles, outlines, verified torques,
+test functions); they compute nothing of the design."""
 
 from __future__ import annotations
 
@@ -10,16 +13,13 @@ import numpy as np
 
 from .save import save_figure
 
-__all__ = ["plot_constraints", "plot_profiles", "plot_radius_comparison", "plot_torque"]
+__all__ = ["plot_constraints", "plot_profiles", "plot_radius_comparison", "plot_torque",
+           "plot_verification"]
 
 _COLORS = {"analytic": "tab:red", "convex": "tab:blue", "refined": "tab:green"}
 
 
 def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline"):
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     return plt
@@ -129,9 +129,46 @@ def plot_torque(report: Any, path: str | Path | None = None) -> Any:
     return _finish(fig, path)
 
 
+def plot_verification(verification: Any, path: str | Path | None = None) -> Any:
+    """Desired torque, the torque of each pulley and the net torque recomputed from the
+    outlines, and the verified error (one verification; cf. Figs. 4.5 and 4.8).
+
+    Parameters
+    ----------
+    verification : TorqueVerification
+    path : str or Path, optional
+        File to save the figure to.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = _plt()
+    v = verification
+    fig, (ax_t, ax_e) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True)
+    ax_t.plot(v.theta, v.desired, "k", lw=2.5, alpha=0.5, label="desired")
+    if v.torque.shape[0] > 1:
+        for k, tau in enumerate(v.torque):
+            ax_t.plot(v.theta, tau, lw=0.8, ls="--", label=f"pulley {k + 1}")
+    ax_t.plot(v.theta, v.net, color="tab:blue", lw=1.2, label="verified (net)")
+    ax_e.plot(v.theta, v.error, color="tab:blue", lw=1.2)
+    for f in v.failures:
+        if np.isfinite(f.angle_rad):
+            ax_t.axvline(f.angle_rad, color="tab:red", lw=0.8, ls=":")
+    ax_t.set_title("verified torque" + (f" (max |error| {v.max_abs_error:.3g} N m)"
+                                         if v.feasible else ": infeasible"))
+    ax_t.set_ylabel("torque [N m]")
+    ax_e.set_ylabel("error tau_d - tau [N m]")
+    ax_e.set_xlabel("joint angle theta [rad]")
+    for ax in (ax_t, ax_e):
+        ax.grid(True, alpha=0.3)
+    ax_t.legend(fontsize=8)
+    return _finish(fig, path)
+
+
 def plot_constraints(report: Any, path: str | Path | None = None) -> Any:
-    """Test functions of each pulley (like Fig. 4.9): curvature ``1 + phi'`` (4.6) and the
-    regularity functions N (4.30, exact) and ``r'' + r/4`` (4.35, sufficient).
+    """Test functions of each pulley (like Fig. 4.9): curvature ``1 + phi'`` eq. (4.6) and the
+    regularity functions N (eq. (4.30), exact) and ``r'' + r/4`` (eq. (4.35), sufficient).
 
     Parameters
     ----------
@@ -151,9 +188,9 @@ def plot_constraints(report: Any, path: str | Path | None = None) -> Any:
         for j, pr in enumerate(res.pulleys):
             th = pr.theta_design
             axes[0, j].plot(th, pr.curvature, color=col, label=res.method)
-            axes[1, j].plot(th, 1e3 * pr.regularity, color=col, label=f"{res.method}: N (4.30)")
+            axes[1, j].plot(th, 1e3 * pr.regularity, color=col, label=f"{res.method}: N eq. (4.30)")
             axes[1, j].plot(th, 1e3 * pr.sufficient, color=col, ls=":",
-                            label=f"{res.method}: r'' + r/4 (4.35)")
+                            label=f"{res.method}: r'' + r/4 eq. (4.35)")
     for j in range(n):
         axes[0, j].set_title(f"pulley {j + 1}: curvature 1 + phi'")
         axes[1, j].set_title(f"pulley {j + 1}: regularity [mm/rad^2]")

@@ -1,4 +1,9 @@
-"""Figures of the main report."""
+"""Figures of the main report: the open-loop step, the energy audit, the elastic modes.
+
+Each function draws a result (a step run, an
+:class:`~cdhr_design.simulation.energy.EnergyAudit`, a
+:class:`~cdhr_design.simulation.modes.ModalAnalysis`) and returns the Figure; with
+``path`` it is written and closed."""
 
 from __future__ import annotations
 
@@ -6,11 +11,10 @@ import numpy as np
 
 from .save import save_figure
 
+__all__ = ["plot_energy_audit", "plot_modes", "plot_step_response"]
+
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
@@ -52,7 +56,8 @@ def plot_step_response(step, path=None):
 
 
 def plot_energy_audit(audit, path=None):
-    """Stored energy change vs supplied minus dissipated energy along the run."""
+    """Stored energy change vs supplied minus dissipated energy along the run [J], and
+    the residual [J] (an :class:`~cdhr_design.simulation.energy.EnergyAudit`)."""
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     ax[0].plot(audit.t, audit.supplied, label="supplied")
@@ -75,7 +80,8 @@ def plot_energy_audit(audit, path=None):
 
 
 def plot_modes(modes, path=None):
-    """Natural frequency vs damping ratio of the oscillatory modes."""
+    """Natural frequency [Hz] vs damping ratio [-] of the oscillatory modes (a
+    :class:`~cdhr_design.simulation.modes.ModalAnalysis`)."""
     plt = _plt()
     osc = modes.oscillatory_modes
     fig, ax = plt.subplots(figsize=(7, 4))

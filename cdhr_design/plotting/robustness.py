@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from .save import save_figure
 
 PASS_COLOUR = "tab:green"
@@ -18,7 +19,7 @@ FAIL_COLOUR = "tab:red"
 def plot_robustness(result, path: str | Path | None = None, *, bins: int = 30,
                     columns: int = 3):
     """Histograms of every metric of a
-    :class:`~cdhr_design.validation.robustness.RobustnessResult`.
+    :class:`~cdhr_design.validation.montecarlo.RobustnessResult`.
 
     Parameters
     ----------
@@ -34,14 +35,11 @@ def plot_robustness(result, path: str | Path | None = None, *, bins: int = 30,
     Infinite values (an unstable or unsettled loop) cannot be binned: their count is
     written in the panel; NaN (a failed sample) is left out.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     names = list(result.metrics)
     if not names:
-        raise ValueError("result has no metrics to plot (every sample failed?)")
+        raise InputError("result has no metrics to plot (every sample failed?)")
     cols = min(columns, len(names))
     rows = math.ceil(len(names) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
@@ -61,8 +59,8 @@ def plot_robustness(result, path: str | Path | None = None, *, bins: int = 30,
             if hi <= lo:
                 lo, hi = lo - 0.5 * (abs(lo) or 1.0), hi + 0.5 * (abs(hi) or 1.0)
             edges = np.linspace(lo, hi, bins + 1)
-            ok = finite & result.passed
-            bad = finite & ~result.passed
+            ok = finite & result.sample_passed
+            bad = finite & ~result.sample_passed
             ax.hist([vals[ok], vals[bad]], bins=edges, stacked=True,
                     color=[PASS_COLOUR, FAIL_COLOUR],
                     label=[f"passed ({int(ok.sum())})", f"not passed ({int(bad.sum())})"])

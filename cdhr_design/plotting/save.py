@@ -1,4 +1,8 @@
-"""Saving a figure through the package's atomic writer."""
+"""Saving a figure through the package's atomic writer.
+
+Rendering goes through the figure's own canvas into memory, so it works with whatever
+backend the process has (or none, for a bare :class:`matplotlib.figure.Figure`) and
+never chooses one."""
 
 from __future__ import annotations
 

@@ -19,10 +19,6 @@ def plot_simulation(result, outputs: Sequence[str] | None = None, *, labels=None
     title : figure title
     path : optional file to save the figure to (PNG, SVG, PDF)
     """
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline"):
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     names = list(outputs) if outputs is not None else list(result.outputs)[:6]

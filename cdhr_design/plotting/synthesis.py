@@ -16,13 +16,27 @@ def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "ref
     """Write ``inner_J{joint}_frequency.png`` and ``inner_J{joint}_step.png``; a
     ``reference`` controller (e.g. the paper's B.11) is drawn as a dashed line in the step
     response."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    fig_f, fig_s = inner_loop_figures(design, reference, reference_label)
+    paths = [out / f"inner_J{design.joint}_frequency.png",
+             out / f"inner_J{design.joint}_step.png"]
+    for fig, path in zip((fig_f, fig_s), paths, strict=True):
+        save_figure(fig, path, dpi=110)
+        plt.close(fig)
+    return paths
+
+
+def inner_loop_figures(design, reference=None, reference_label: str = "reference"):
+    """The two figures of an inner-loop design (:class:`~cdhr_design.synthesis.inner.
+    InnerLoopDesign`): |S| and |T| on the real plant against 1/|W1|, 1/|W3|, 1/|W_u|
+    (frequency in rad/s; cf. Fig. B.2), and the closed-loop step response dF / dF_ref over
+    3 s with the full and the reduced controller (cf. Fig. 3.9a), a ``reference``
+    controller dashed.  Returns ``(frequency figure, step figure)``; nothing is written."""
+    import matplotlib.pyplot as plt
+
     w = np.logspace(-4, 5, 600)
     loop = control.series(control.ss(design.full), control.ss(design.plants.loop))
     s_cl = control.feedback(control.ss([], [], [], [[1.0]]), loop)
@@ -45,9 +59,7 @@ def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "ref
     ax.set_title(f"Joint {design.joint}: inner-loop performance (cf. Fig. B.2), "
                  f"gamma = {design.synthesis.gamma_achieved:.3g}")
     fig.tight_layout()
-    p1 = out / f"inner_J{design.joint}_frequency.png"
-    save_figure(fig, p1, dpi=110)
-    plt.close(fig)
+    fig_f = fig
     fig, ax = plt.subplots(figsize=(8, 4))
     t = np.linspace(0, 3, 3001)
     lines = [(design.full, f"full ({design.full.nstates} states)", "-"),
@@ -68,7 +80,4 @@ def plot_inner_loop(design, out_dir, reference=None, reference_label: str = "ref
     ax.legend(fontsize=8)
     ax.set_title(f"Joint {design.joint}: step response on the real plant (cf. Fig. 3.9a)")
     fig.tight_layout()
-    p2 = out / f"inner_J{design.joint}_step.png"
-    save_figure(fig, p2, dpi=110)
-    plt.close(fig)
-    return [p1, p2]
+    return fig_f, fig

@@ -21,10 +21,6 @@ _AXIS_NAMES = "xyz"
 
 
 def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline"):
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     return plt

@@ -25,9 +25,6 @@ def _shade(ax, t, phases):
 def plot_validation(report, path=None):
     """Position error, force error and current per joint; returns the Figure (and saves
     it to ``path`` if given)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     n = len(report.joint_names)

@@ -7,7 +7,7 @@ refinement, geometric torque verification, spring sizing, STL/DXF export.
 (False, True)
 """
 
-from .antagonistic import SubProfile, TorqueSplit, offset_rule, split_torque
+from .antagonistic import SubProfile, TorqueSplit, offset_rule, split_problem, split_torque
 from .convex import (
     CONSTRAINT_FAMILIES,
     PulleyInfeasibleError,
@@ -16,15 +16,8 @@ from .convex import (
     convex_moment_arm,
     refined_moment_arm,
 )
-from .design import (
-    METHODS,
-    MethodResult,
-    PulleyDesignReport,
-    PulleyResult,
-    RobotContext,
-    design_method,
-    design_pulleys,
-)
+from .design import METHODS, design_method, design_pulleys, verification_angles
+from .errors import PulleyProfileError, PulleySpecError
 from .geometry import (
     MomentArm,
     curvature_function,
@@ -32,11 +25,11 @@ from .geometry import (
     regularity_function,
     sufficient_regularity_function,
 )
+from .result import MethodResult, PulleyDesignReport, PulleyResult, RobotContext
 from .robot import design_for_robot, gravity_torque_samples
 from .spec import (
     DesiredTorque,
     PulleySpec,
-    PulleySpecError,
     builtin_spec_names,
     dumps_spec,
     load_spec,
@@ -59,6 +52,7 @@ __all__ = [
     "PulleyDesignReport",
     "PulleyGeometry",
     "PulleyInfeasibleError",
+    "PulleyProfileError",
     "PulleyResult",
     "PulleySpec",
     "PulleySpecError",
@@ -84,8 +78,10 @@ __all__ = [
     "profile_points",
     "refined_moment_arm",
     "regularity_function",
+    "split_problem",
     "split_torque",
     "stiffness_for_radius",
     "sufficient_regularity_function",
+    "verification_angles",
     "verify_torque",
 ]

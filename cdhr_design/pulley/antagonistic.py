@@ -18,7 +18,7 @@ which gives 1.25 x 63.70 = 79.62 N m for the pendulum (Table 4.1: 79.6) and
 1.25 x 69.12 = 86.40 N m for the generic torque (Table 4.3: 86.4). With lambda = 0.5
 this equals ``1.25 lambda max|tau_d|``, so the two tables cannot tell the readings apart.
 
-**Design frames.** Each pulley is designed with eqs. 4.1-4.5, whose spring elongation
+**Design frames.** Each pulley is designed with eqs. (4.1)-(4.5), whose spring elongation
 grows with the design angle from ``u0`` at the start of the range, and which therefore
 give a torque towards decreasing angle. Pulley 2 is designed in the joint frame. Pulley 1
 is designed in the frame mirrored about the bisector of the range,
@@ -40,7 +40,7 @@ import numpy as np
 if TYPE_CHECKING:
     from .spec import DesiredTorque, PulleySpec
 
-__all__ = ["SubProfile", "TorqueSplit", "offset_rule", "split_torque"]
+__all__ = ["SubProfile", "TorqueSplit", "offset_rule", "split_problem", "split_torque"]
 
 _CHECK_POINTS = 4001
 
@@ -197,8 +197,21 @@ def split_torque(spec: PulleySpec) -> TorqueSplit:
     return TorqueSplit(True, lam, d_off, rule, d_min, subs)
 
 
-def _split_check(spec: PulleySpec) -> tuple[str, str] | None:
-    """Torque-dependent consistency of a spec: ``(field, message)`` of the first problem."""
+def split_problem(spec: PulleySpec) -> tuple[str, str] | None:
+    """The first torque-dependent inconsistency of a spec, or None.
+
+    Checked over the range of motion: the desired torque is finite; a single pulley's
+    torque keeps one sign; each antagonistic sub-profile (``lambda tau_d + d_off`` and
+    ``-(1 - lambda) tau_d + d_off``) stays positive; the spring can produce it with a
+    moment arm shorter than the insertion length (``r = f / v`` with
+    ``v = sqrt(2 k int f + (k u0)^2)``, eq. (4.8)).
+
+    Returns
+    -------
+    (str, str) or None
+        ``(field, message)``: the spec field to change (``"[split] d_off_Nm"``) and a
+        one-line message with the numbers (N m, rad, m).
+    """
     th = np.linspace(spec.theta_i, spec.theta_f, _CHECK_POINTS)
     tau = spec.torque(th)
     if not np.all(np.isfinite(tau)):

@@ -1,19 +1,19 @@
-"""Moment-arm design: analytic baseline (4.1), convex program (4.36), refinement.
+"""Moment-arm design: analytic baseline eq. (4.1), convex program eq. (4.36), refinement.
 
 **Analytic (Kim et al., 4.1).** ``r_m = tau / v`` with ``v = sqrt(2 k int tau + k^2 u0^2)``
 exactly; nothing guarantees a feasible profile.
 
-**Convex (4.36).** ``r_m = L H z`` in a Chebyshev basis of order m on the mapped angle
-(the monomials of 4.7 span the same space but are ill-conditioned), with the discrete
-``v`` of 4.8 taken by the trapezoidal rule so that ``v(theta_i) = k u0``. Minimise
-``||diag(v) r_m - tau||^2`` (4.10, reduced by a Cholesky factor of the normal equations to
+**Convex eq. (4.36).** ``r_m = L H z`` in a Chebyshev basis of order m on the mapped angle
+(the monomials of eq. (4.7) span the same space but are ill-conditioned), with the discrete
+``v`` of eq. (4.8) taken by the trapezoidal rule so that ``v(theta_i) = k u0``. Minimise
+``||diag(v) r_m - tau||^2`` (eq. (4.10), reduced by a Cholesky factor of the normal equations to
 m + 1 rows, so that the size of the program grows only with the constraints) subject to,
 elementwise on the grid, the constraint families
 
-    moment_arm_lower  (4.12)  r_m >= r_min
-    moment_arm_upper  (4.11)  r_m <= (1 - eps) L
-    curvature         (4.17)  ||(r_m, r_m')|| <= (1 - eps) L           (second-order cones)
-    non_regular       (4.35)  r_m'' + r_m / 4 >= eps L
+    moment_arm_lower  eq. (4.12)  r_m >= r_min
+    moment_arm_upper  eq. (4.11)  r_m <= (1 - eps) L
+    curvature         eq. (4.17)  ||(r_m, r_m')|| <= (1 - eps) L           (second-order cones)
+    non_regular       eq. (4.35)  r_m'' + r_m / 4 >= eps L
     torque_tolerance  (opt.)  |v r_m - tau| <= max_error
 
 solved by cvxpy + Clarabel. A non-optimal status raises :class:`PulleyInfeasibleError`
@@ -26,8 +26,8 @@ convex solution,
 
     min ||k (u0 + G z L) (L H z) - tau||^2     (realised torque, exact for the polynomial)
     s.t. 4.11, 4.12,
-         1 + phi' >= eps, i.e. r' >= -(1 - eps) sqrt(L^2 - r^2)   (exact convex form of 4.6)
-         N - rho_min psi'^3 >= 0    (4.30 itself, radius of curvature >= rho_min)
+         1 + phi' >= eps, i.e. r' >= -(1 - eps) sqrt(L^2 - r^2)   (exact convex form of eq. (4.6))
+         N - rho_min psi'^3 >= 0    (eq. (4.30) itself, radius of curvature >= rho_min)
 
 Each step linearises the torque (Gauss-Newton) and N, adds a Levenberg-Marquardt term and
 is accepted only if the exact N stays feasible on a grid four times finer and the cost
@@ -46,6 +46,7 @@ from scipy.linalg import LinAlgError, cholesky, solve_triangular
 
 from ..errors import SolverError
 from .antagonistic import SubProfile
+from .errors import PulleyProfileError, PulleySpecError
 from .geometry import MomentArm, chebyshev_basis, chebyshev_integral_basis
 
 __all__ = [
@@ -66,7 +67,7 @@ CONSTRAINT_FAMILIES: dict[str, str] = {
     "non_regular": "4.35",
     "torque_tolerance": "max_error",
 }
-_EPS = 1e-3          # relative margin of the strict inequalities of 4.36
+_EPS = 1e-3          # relative margin of the strict inequalities of eq. (4.36)
 _SOLVER = "CLARABEL"
 
 
@@ -131,7 +132,7 @@ class SolverInfo:
 
 def analytic_moment_arm(sub: SubProfile, stiffness: float, initial_elongation: float
                         ) -> tuple[MomentArm, SolverInfo]:
-    """Closed-form moment arm of Kim et al., eq. 4.1.
+    """Closed-form moment arm of Kim et al., eq. (4.1).
 
     Parameters
     ----------
@@ -154,7 +155,7 @@ def analytic_moment_arm(sub: SubProfile, stiffness: float, initial_elongation: f
 
 def desired_force(theta: np.ndarray, tau: np.ndarray, stiffness: float,
                   initial_elongation: float, rule: str = "trapezoid") -> np.ndarray:
-    """Discrete spring force v of 4.8, N.
+    """Discrete spring force v of eq. (4.8), N.
 
     Parameters
     ----------
@@ -168,7 +169,7 @@ def desired_force(theta: np.ndarray, tau: np.ndarray, stiffness: float,
         u0, m.
     rule : {"trapezoid", "literal"}
         ``trapezoid`` (default) meets the boundary condition ``v(theta_i) = k u0``;
-        ``literal`` is the sum of 4.8 as printed (``sum_{alpha=0}^{i} tau d_alpha``,
+        ``literal`` is the sum of eq. (4.8) as printed (``sum_{alpha=0}^{i} tau d_alpha``,
         which already includes ``tau(theta_i) d_alpha`` in ``v_0``).
 
     Returns
@@ -182,7 +183,7 @@ def desired_force(theta: np.ndarray, tau: np.ndarray, stiffness: float,
     elif rule == "literal":
         integral = np.cumsum(tau) * (theta[-1] - theta[0]) / (theta.size - 1)
     else:
-        raise ValueError(f"unknown rule {rule!r} (expected trapezoid, literal)")
+        raise PulleySpecError(f"unknown rule {rule!r} (expected trapezoid, literal)")
     return np.sqrt(2.0 * k * integral + (k * initial_elongation) ** 2)
 
 
@@ -214,7 +215,7 @@ def convex_moment_arm(theta: np.ndarray, tau: np.ndarray, *, stiffness: float,
     families : tuple of str, optional
         Constraint families to impose (default: all that apply).
     v_rule : {"trapezoid", "literal"}
-        How v of 4.8 is summed (see :func:`desired_force`).
+        How v of eq. (4.8) is summed (see :func:`desired_force`).
     strategy : {"auto", "full", "cutting_plane"}
         ``full`` hands every grid constraint to the solver at once. ``cutting_plane``
         solves on a subset of the grid, adds the grid points where any family is
@@ -241,7 +242,8 @@ def convex_moment_arm(theta: np.ndarray, tau: np.ndarray, *, stiffness: float,
     """
     t0 = time.perf_counter()
     if strategy not in ("auto", "full", "cutting_plane"):
-        raise ValueError(f"unknown strategy {strategy!r}")
+        raise PulleySpecError(f"unknown strategy {strategy!r} (expected auto, full, "
+                              "cutting_plane)")
     data = _ConvexData(theta, tau, stiffness, initial_elongation, insertion_length, order,
                        min_moment_arm, max_error, v_rule)
     used = families if families is not None else _default_families(max_error)
@@ -287,7 +289,7 @@ def _default_families(max_error: float | None) -> tuple[str, ...]:
 
 
 class _ConvexData:
-    """Matrices of 4.36 on the full grid (scaled: r = L H z, residuals / max tau)."""
+    """Matrices of eq. (4.36) on the full grid (scaled: r = L H z, residuals / max tau)."""
 
     def __init__(self, theta, tau, k, u0, L, order, r_min, max_error, v_rule):
         self.theta = np.asarray(theta, dtype=float)
@@ -473,7 +475,7 @@ def refined_moment_arm(theta: np.ndarray, tau: np.ndarray, start: MomentArm, *,
     z = np.asarray(start.coefficients) / L
     val0, w0 = regular(z, fh)
     if np.min(1 + w0) <= 0 or np.min(val0 + rho * (1 + w0) ** 3) <= 0:
-        raise ValueError("refinement start is not a convex regular profile")
+        raise PulleyProfileError("refinement start is not a convex regular profile")
     if np.min(val0) < 0:      # the start is sharper than asked: do not ask more of the steps
         rho = float(np.min((val0 + rho * (1 + w0) ** 3) / (1 + w0) ** 3))
     c_now = cost(z)

@@ -15,7 +15,7 @@ name = "pendulum"
 source = "Ludovico, ch. 4, section 4.4.1, Table 4.1 (inverted pendulum)"
 notes = "tau_max = M g l = 147.1 N m; d_off omitted: the offset rule gives 79.62 N m (79.6)"
 
-[torque]            # eq. 4.37: tau_d = tau_max cos(theta)
+[torque]            # eq. (4.37): tau_d = tau_max cos(theta)
 kind = "pendulum"
 mass_kg = 15.0
 length_m = 1.0
@@ -44,7 +44,7 @@ name = "generic"
 source = "Ludovico, ch. 4, section 4.4.2, Table 4.3 (generic torque profile)"
 notes = "d_off omitted: the offset rule gives 86.40 N m (86.4)"
 
-[torque]            # eq. 4.43: tau_d = a (cos(theta) - sin(theta)) + c
+[torque]            # eq. (4.43): tau_d = a (cos(theta) - sin(theta)) + c
 kind = "generic"
 a_Nm = 147.1
 c_Nm = 84.4

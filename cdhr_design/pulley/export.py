@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import atomic_write
-from .design import MethodResult, PulleyResult
+from .result import MethodResult, PulleyResult
 
 __all__ = ["ExportInfo", "PulleyExportError", "export_dxf", "export_files", "export_pulleys",
            "export_stl", "pulley_solid"]

@@ -1,7 +1,7 @@
 """Pulley geometry: moment arm, profile (envelope of cable lines), feasibility tests.
 
-**Profile without the singularity of 4.5.** Eq. 4.5 writes the cable line of joint angle
-theta as ``y = S x + Y`` with slope ``S = tan(theta + phi)``; it breaks down where the line
+**Profile without the singularity of eq. (4.5).** The cable line of joint angle theta is, in
+eq. (4.5), ``y = S x + Y`` with slope ``S = tan(theta + phi)``; it breaks down where the line
 is vertical (theta + phi = pi/2), which happens inside the range of both examples. Written
 in normal form instead, the line is ``x cos(alpha) + y sin(alpha) = r_m`` with normal
 angle ``alpha = psi - pi/2``, ``psi = theta + phi``: ``r_m`` is the support function of the
@@ -17,7 +17,7 @@ curvature condition 4.6, where the profile genuinely runs to infinity.
 
     N = r'' + r_m ((1 + w)^3 - w^3) = r'' + r_m (1 + 3 w + 3 w^2),   w = r' / sqrt(L^2 - r^2),
 
-which is exactly the left side of 4.30; the radius of curvature is ``N / psi'^3``. A zero
+which is exactly the left side of eq. (4.30); the radius of curvature is ``N / psi'^3``. A zero
 of N is a non-regular point only if N changes sign there (the profile then reverses along
 its tangent: a cusp); the geometric check in :mod:`cdhr_design.pulley.verify` decides it
 from the points. ``r'' + r/4 > 0`` (4.33/4.35) is the paper's sufficient condition.
@@ -31,6 +31,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.polynomial import chebyshev as cheb
+
+from .errors import PulleyProfileError
 
 if TYPE_CHECKING:
     from .antagonistic import SubProfile
@@ -60,10 +62,10 @@ def _mapped(theta: Any, theta_range: tuple[float, float]) -> np.ndarray:
 
 def chebyshev_basis(theta: Any, theta_range: tuple[float, float], order: int,
                     der: int = 0) -> np.ndarray:
-    """Chebyshev basis of 4.7 (H), 4.16 (H_d) or 4.34 (H_dd) on the mapped interval.
+    """Chebyshev basis of eq. (4.7) (H), 4.16 (H_d) or 4.34 (H_dd) on the mapped interval.
 
     The moment arm is ``r_m = H c`` with ``T_j(x)``, ``x = (2 theta - theta_i - theta_f) /
-    (theta_f - theta_i)`` in [-1, 1]: the same polynomial space as the monomials of 4.7, but
+    (theta_f - theta_i)`` in [-1, 1]: the same polynomial space as the monomials of eq. (4.7), but
     well conditioned for high orders.
 
     Parameters
@@ -124,8 +126,8 @@ class MomentArm:
     Parameters
     ----------
     kind : {"closed_form", "chebyshev"}
-        ``closed_form``: eq. 4.1 of a sub-profile with spring ``k``, ``u0``;
-        ``chebyshev``: polynomial of order m (4.7) in the Chebyshev basis.
+        ``closed_form``: eq. (4.1) of a sub-profile with spring ``k``, ``u0``;
+        ``chebyshev``: polynomial of order m eq. (4.7) in the Chebyshev basis.
     theta_i, theta_f : float
         Design range, rad.
     coefficients : tuple of float
@@ -172,14 +174,15 @@ class MomentArm:
     def elongation(self, theta: Any) -> np.ndarray:
         """Spring elongation ``u0 + int r_m`` implied by the moment arm, m (polynomial only)."""
         if self.kind != "chebyshev":
-            raise ValueError("elongation() is defined for the polynomial moment arm")
+            raise PulleyProfileError(f"elongation() is defined for the polynomial moment "
+                                     f"arm, not a {self.kind!r} one")
         c = np.asarray(self.coefficients)
         gmat = chebyshev_integral_basis(np.atleast_1d(theta), (self.theta_i, self.theta_f),
                                         c.size - 1)
         return self.initial_elongation + gmat @ c
 
     def power_coefficients(self) -> np.ndarray:
-        """Coefficients beta of 4.7, ``r_m = sum_j beta_j theta^j`` (theta in rad), m/rad^j.
+        """Coefficients beta of eq. (4.7), ``r_m = sum_j beta_j theta^j`` (theta in rad), m/rad^j.
 
         Only for reporting: for high orders the monomial form is badly conditioned.
         """
@@ -195,7 +198,7 @@ class MomentArm:
 
 def profile_points(theta: Any, r: Any, dr: Any, insertion_length: float
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Pulley profile points (envelope of the cable lines), singularity-free form of 4.5.
+    """Pulley profile points (envelope of the cable lines), singularity-free form of eq. (4.5).
 
     Parameters
     ----------
@@ -249,7 +252,7 @@ def support_derivatives(r: Any, dr: Any, ddr: Any, insertion_length: float
 
 
 def curvature_function(r: Any, dr: Any, insertion_length: float) -> np.ndarray:
-    """``1 + phi'`` of 4.6 (must not change sign), dimensionless.
+    """``1 + phi'`` of eq. (4.6) (must not change sign), dimensionless.
 
     Parameters
     ----------
@@ -263,7 +266,7 @@ def curvature_function(r: Any, dr: Any, insertion_length: float) -> np.ndarray:
 
 
 def regularity_function(r: Any, dr: Any, ddr: Any, insertion_length: float) -> np.ndarray:
-    """Left side N of 4.30; the profile speed is ``|N| / psi'^2``, m/rad^2.
+    """Left side N of eq. (4.30); the profile speed is ``|N| / psi'^2``, m/rad^2.
 
     Parameters
     ----------
@@ -278,7 +281,7 @@ def regularity_function(r: Any, dr: Any, ddr: Any, insertion_length: float) -> n
 
 
 def sufficient_regularity_function(r: Any, ddr: Any) -> np.ndarray:
-    """``r'' + r/4`` of 4.33/4.35 (positive is sufficient for regularity), m/rad^2."""
+    """``r'' + r/4`` of eqs. (4.33), (4.35) (positive is sufficient for regularity), m/rad^2."""
     return np.asarray(ddr, dtype=float) + 0.25 * np.asarray(r, dtype=float)
 
 

@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from .antagonistic import split_torque
-from .design import METHODS, PulleyDesignReport, RobotContext, design_pulleys
+from .design import METHODS, design_pulleys
+from .result import PulleyDesignReport, RobotContext
 from .spec import DesiredTorque, PulleySpec, PulleySpecError
 from .spring import initial_elongation_for_radius, stiffness_for_radius
 
@@ -20,7 +21,7 @@ def _size_spring(spec: PulleySpec, radius: float, catalogue: Sequence[float] | N
                  ) -> tuple[float, float]:
     """Stiffness and initial elongation for pulleys of about ``radius``.
 
-    Eq. 4.41 sizes the spring for the largest torque at the largest elongation (the end
+    The spring of eq. (4.41) is sized for the largest torque at the largest elongation (the end
     of the range). A pulley whose torque is already large at the start of its range,
     where the spring force is only ``k u0``, needs in addition ``k u0 r >= tau(start)``;
     the larger stiffness is used (the catalogue spring nearest to it from above, with u0
@@ -74,9 +75,9 @@ def gravity_torque_samples(robot: Any, joint: int, pose: Sequence[float],
     chain = chain_of(rob)
     q = np.array(pose, dtype=float)
     if q.shape != (chain.n_q,):
-        raise ValueError(f"pose must have {chain.n_q} joint angles, got {q.size}")
+        raise PulleySpecError(f"pose must have {chain.n_q} joint angles, got {q.size}")
     if not 1 <= joint <= chain.n_q:
-        raise ValueError(f"joint must be in 1..{chain.n_q}, got {joint}")
+        raise PulleySpecError(f"joint must be in 1..{chain.n_q}, got {joint}")
     out = []
     for a in np.asarray(theta, dtype=float):
         q[joint - 1] = a
@@ -146,7 +147,7 @@ def design_for_robot(robot: Any, joint: int, pose: Sequence[float], *,
     name = robot if isinstance(robot, str) else robot.name
     q = [float(a) for a in pose]
     if not 1 <= joint <= len(q):
-        raise ValueError(f"joint must be in 1..{len(q)}, got {joint}")
+        raise PulleySpecError(f"joint must be in 1..{len(q)}, got {joint}")
     if theta_range is None:
         theta_range = (q[joint - 1] - np.pi / 3, q[joint - 1] + np.pi / 3)
     lo, hi = (float(a) for a in theta_range)

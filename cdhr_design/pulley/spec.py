@@ -26,9 +26,8 @@ import numpy as np
 import tomli_w
 from scipy.interpolate import CubicSpline
 
-from cdhr_design.params.io import ParameterError
-
-from .antagonistic import _split_check
+from .antagonistic import split_problem
+from .errors import PulleySpecError
 from .examples import BUILTIN_SPECS
 
 __all__ = [
@@ -48,10 +47,6 @@ STANDARD_GRAVITY = 9.80665
 _TORQUE_KINDS = ("pendulum", "generic", "samples")
 
 
-class PulleySpecError(ParameterError):
-    """A pulley design spec is inconsistent; the one-line message names file and field."""
-
-
 @dataclass(frozen=True)
 class DesiredTorque:
     """Desired joint torque ``tau_d(theta)`` [N m] over the range of motion.
@@ -59,8 +54,8 @@ class DesiredTorque:
     Parameters
     ----------
     kind : {"pendulum", "generic", "samples"}
-        ``pendulum``: ``tau_max cos(theta)`` (4.37); ``generic``:
-        ``a (cos(theta) - sin(theta)) + c`` (4.43); ``samples``: a cubic spline through
+        ``pendulum``: ``tau_max cos(theta)`` eq. (4.37); ``generic``:
+        ``a (cos(theta) - sin(theta)) + c`` eq. (4.43); ``samples``: a cubic spline through
         ``(theta, values)``.
     tau_max : float
         Peak torque of the pendulum law, N m (Table 4.1: 147.1 N m).
@@ -161,14 +156,14 @@ class PulleySpec:
     d_off_margin : float
         Relative margin of that rule (0.25 reproduces Tables 4.1 and 4.3).
     order : int
-        Polynomial order ``m`` of the convex moment arm (4.7).
+        Polynomial order ``m`` of the convex moment arm eq. (4.7).
     n_grid : int
         Number of design angles, endpoints included; ``d_alpha = (theta_f - theta_i) /
         (n_grid - 1)`` (251 gives the 8.378e-3 rad of the tables).
     n_profile : int
         Number of profile points per designed arc (the outline that is manufactured).
     min_moment_arm : float
-        Lower bound of the moment arm (4.12 with a margin), m; ``None`` = 1e-3 L.
+        Lower bound of the moment arm (eq. (4.12) with a margin), m; ``None`` = 1e-3 L.
     max_error : float or None
         Optional bound on the design-formula torque error of each pulley, N m (adds the
         constraint family ``torque_tolerance`` to the convex program).
@@ -568,7 +563,7 @@ def _validate(spec: PulleySpec) -> None:
         if not spec.theta_i - 1e-12 <= a <= spec.theta_f + 1e-12:
             fail("[report] angles_rad", f"{a:g} rad lies outside the range of motion")
     # torque-dependent checks (sign change, split offset, spring strength)
-    problem = _split_check(spec)
+    problem = split_problem(spec)
     if problem is not None:
         where, msg = problem
         fail(where, msg)

@@ -1,15 +1,17 @@
-"""Spring sizing for a desired pulley size (eqs. 4.39-4.42).
+"""Spring sizing for a desired pulley size (eqs. (4.39)-(4.42)).
 
 With the cable wrapped on a circular pulley of radius r over the range of motion
 ``theta_f - theta_i``, the largest elongation is ``u_max = (theta_f - theta_i) r + u0``
-(4.39) and the largest torque ``tau_max = k u_max r`` (4.40). Hence, for a desired radius,
-the stiffness (4.41) or - for a commercial stiffness - the initial elongation (4.42).
+eq. (4.39) and the largest torque ``tau_max = k u_max r`` eq. (4.40). Hence, for a desired radius,
+the stiffness eq. (4.41) or - for a commercial stiffness - the initial elongation eq. (4.42).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+from .errors import PulleySpecError
 
 __all__ = ["SpringChoice", "choose_spring", "initial_elongation_for_radius",
            "stiffness_for_radius"]
@@ -42,7 +44,7 @@ class SpringChoice:
 
 def stiffness_for_radius(tau_max: float, radius: float, initial_elongation: float,
                          motion_range: float) -> float:
-    """Spring stiffness for a desired radius, eq. 4.41.
+    """Spring stiffness for a desired radius, eq. (4.41).
 
     Parameters
     ----------
@@ -71,13 +73,14 @@ def stiffness_for_radius(tau_max: float, radius: float, initial_elongation: floa
     """
     _positive(tau_max=tau_max, radius=radius, motion_range=motion_range)
     if initial_elongation < 0:
-        raise ValueError(f"initial_elongation must be >= 0, got {initial_elongation:g} m")
+        raise PulleySpecError(f"initial_elongation must be >= 0, got "
+                              f"{initial_elongation:g} m")
     return tau_max / (motion_range * radius**2 + initial_elongation * radius)
 
 
 def initial_elongation_for_radius(tau_max: float, radius: float, stiffness: float,
                                   motion_range: float) -> float:
-    """Initial spring elongation for a desired radius and a given stiffness, eq. 4.42.
+    """Initial spring elongation for a desired radius and a given stiffness, eq. (4.42).
 
     Parameters
     ----------
@@ -101,9 +104,9 @@ def initial_elongation_for_radius(tau_max: float, radius: float, stiffness: floa
 
 def choose_spring(tau_max: float, radius: float, initial_elongation: float,
                   motion_range: float, catalogue: Sequence[float]) -> SpringChoice:
-    """Pick a commercial stiffness and compute its initial elongation (4.41, 4.42).
+    """Pick a commercial stiffness and compute its initial elongation (eqs. (4.41), (4.42)).
 
-    The estimate of 4.41 is rounded to the catalogue stiffness closest to it (on a log
+    The estimate of eq. (4.41) is rounded to the catalogue stiffness closest to it (on a log
     scale) among those that leave a positive u0 in 4.42.
 
     Parameters
@@ -125,7 +128,7 @@ def choose_spring(tau_max: float, radius: float, initial_elongation: float,
 
     Raises
     ------
-    ValueError
+    PulleySpecError
         If the catalogue is empty or every spring is too stiff for the radius.
     """
     import math
@@ -134,9 +137,9 @@ def choose_spring(tau_max: float, radius: float, initial_elongation: float,
     usable = [k for k in catalogue
               if k > 0 and initial_elongation_for_radius(tau_max, radius, k, motion_range) > 0]
     if not usable:
-        raise ValueError(f"no catalogue spring gives a positive initial elongation for a "
-                         f"{1e3 * radius:g} mm pulley (need k < "
-                         f"{tau_max / (motion_range * radius**2):.4g} N/m)")
+        raise PulleySpecError(f"no catalogue spring gives a positive initial elongation "
+                              f"for a {1e3 * radius:g} mm pulley (need k < "
+                              f"{tau_max / (motion_range * radius**2):.4g} N/m)")
     k = min(usable, key=lambda c: abs(math.log(c / k_est)))
     u0 = initial_elongation_for_radius(tau_max, radius, k, motion_range)
     return SpringChoice(float(k), float(u0), float(k_est), float(radius), float(tau_max))
@@ -145,4 +148,4 @@ def choose_spring(tau_max: float, radius: float, initial_elongation: float,
 def _positive(**values: float) -> None:
     for name, value in values.items():
         if not value > 0:
-            raise ValueError(f"{name} must be positive, got {value:g}")
+            raise PulleySpecError(f"{name} must be positive, got {value:g}")

@@ -1,6 +1,6 @@
 """Torque verification from the realised profile points alone.
 
-Independent of the design formulas (4.1-4.5, 4.36): given the closed outline that would
+Independent of the design formulas (eqs. (4.1)-(4.5), (4.36)): given the closed outline that would
 be manufactured (a polygon of points), the insertion length L and the spring, the check
 
 1. decides from the points whether the outline is a regular convex curve: along the
@@ -22,10 +22,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull
+
+from ..results import Result, Status
+from .errors import PulleySpecError
 
 __all__ = ["Failure", "PulleyGeometry", "TorqueVerification", "shape_failures",
            "verify_torque"]
@@ -83,7 +87,7 @@ class Failure:
     pulley : int
         Pulley number (1-based).
     kind : {"curvature", "non_regular", "collision", "slack"}
-        ``curvature``: convexity lost (4.6); ``non_regular``: cusp (4.19-4.30);
+        ``curvature``: convexity lost eq. (4.6); ``non_regular``: cusp (eqs. (4.19)-(4.30));
         ``collision``: insertion point inside the pulley; ``slack``: spring elongation
         not positive.
     angle_rad : float
@@ -109,8 +113,11 @@ class Failure:
 
 
 @dataclass(frozen=True, eq=False)
-class TorqueVerification:
+class TorqueVerification(Result):
     """Torque realised by a set of pulleys over the range of motion.
+
+    ``status`` is ``passed`` when every pulley is a convex regular outline that produces
+    a torque (``feasible``), ``failed`` otherwise (``failures`` says where).
 
     Parameters
     ----------
@@ -141,13 +148,18 @@ class TorqueVerification:
         return not self.failures
 
     @property
+    def status(self) -> Status:
+        """``passed`` if feasible, else ``failed``."""
+        return Status.PASSED if self.feasible else Status.FAILED
+
+    @property
     def net(self) -> np.ndarray:
         """Net torque of all pulleys on the joint, N m."""
         return self.torque.sum(axis=0)
 
     @property
     def error(self) -> np.ndarray:
-        """``tau_d - tau`` (sign of 4.38), N m."""
+        """``tau_d - tau`` (sign of eq. (4.38)), N m."""
         return self.desired - self.net
 
     @property
@@ -180,9 +192,39 @@ class TorqueVerification:
         for a in np.atleast_1d(angles):
             i = int(np.argmin(np.abs(self.theta - a)))
             if abs(self.theta[i] - a) > 1e-9:
-                raise ValueError(f"angle {a:g} rad was not verified")
+                raise PulleySpecError(f"angle {a:g} rad was not verified (verified: "
+                                      f"{self.theta.size} angles in [{self.theta[0]:g}, "
+                                      f"{self.theta[-1]:g}] rad)")
             out[float(a)] = float(self.error[i]) if self.feasible else None
         return out
+
+    def table(self) -> str:
+        """Feasibility, the verified max error [N m] and the failures, one line each."""
+        rows = [f"torque of {self.torque.shape[0]} pulley(s) verified at {self.theta.size} "
+                f"angles in [{self.theta[0]:.4g}, {self.theta[-1]:.4g}] rad: "
+                + (f"max |tau_d - tau| = {self.max_abs_error:.4g} N m" if self.feasible
+                   else "infeasible")]
+        rows += [f"  pulley {f.pulley}: {f.kind} at theta = {f.angle_rad:.4f} rad (design "
+                 f"angle {f.design_angle_rad:.4f} rad)" for f in self.failures]
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{status, feasible, max_abs_error_Nm, failures, theta_rad, desired_Nm,
+        torque_Nm (per pulley), net_Nm, error_Nm, elongation_m, moment_arm_m}`` (NaN as
+        ``null``)."""
+        return {"status": self.status.value, "feasible": self.feasible,
+                "max_abs_error_Nm": self.max_abs_error,
+                "failures": [f.to_dict() for f in self.failures],
+                "theta_rad": self.theta, "desired_Nm": self.desired,
+                "torque_Nm": self.torque, "net_Nm": self.net, "error_Nm": self.error,
+                "elongation_m": self.elongation, "moment_arm_m": self.moment_arm}
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Desired and verified torque and the error (see
+        :func:`cdhr_design.plotting.pulley.plot_verification`)."""
+        from ..plotting.pulley import plot_verification
+
+        return plot_verification(self, path=path)
 
 
 def verify_torque(pulleys: Sequence[PulleyGeometry], theta: Any, desired: Any = None,

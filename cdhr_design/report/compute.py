@@ -96,7 +96,7 @@ def rest_state(system: System, q_guess) -> np.ndarray:
     """
     from scipy.optimize import minimize
 
-    chain = system.meta["chain"]
+    chain = system.robot_model.chain
     res = minimize(lambda q: float(chain.potential_fn(q)), np.asarray(q_guess, float),
                    jac=chain.gravity_torque, method="BFGS", options={"gtol": 1e-10})
     q = np.arctan2(np.sin(res.x), np.cos(res.x))
@@ -278,7 +278,8 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
     ``fast``: the first 5 s of the plan, N = 10 intervals, no arm design and no
     closed-loop replay (the six-joint replays are the report's longest computations)."""
 
-    from ..trajectory import elasticity_comparison, load_scenario, plan_kinematic
+    from ..analysis.elasticity import elasticity_comparison
+    from ..trajectory import load_scenario, plan_kinematic
     from ..trajectory.closed_loop import closed_loop_replay
 
     sc = load_scenario("manhole_inspection")
@@ -316,9 +317,9 @@ def validation_runs(robot: Robot, inner, samples: int = 200, fast: bool = False)
 
     from ..pulley import design_for_robot
     from ..validation.design import synthesised_design
-    from ..validation.robustness import robustness
+    from ..validation.montecarlo import robustness
     from ..validation.trajectory import JointTrajectory
-    from ..validation.validate import validate, validation_sample
+    from ..validation.validator import validate, validation_sample
 
     rig = load_robot("two_link_rig")
     done = {d.joint: d for d in inner}
@@ -443,9 +444,9 @@ def random_states(system: System, count: int, seed: int = 0) -> tuple[np.ndarray
     inputs within +-24 V (or the corresponding commands).
     """
     rng = np.random.default_rng(seed)
-    robot = system.meta["robot"]
+    robot = system.robot_model.robot
     n = robot.n_joints
-    chain = system.meta["chain"]
+    chain = system.robot_model.chain
     sl = system.component_states["chain"]
     xs = np.zeros((count, system.nx))
     for k in range(count):

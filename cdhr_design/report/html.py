@@ -40,9 +40,9 @@ def summary(data: ReportData) -> dict:
         "power_balance": [{"variant": v.variant, "states": v.states,
                            "samples": v.check.samples,
                            "max_relative_error": v.check.max_relative_error,
-                           "passed_1e-9": v.check.passed(1e-9)} for v in data.variants],
+                           "passed_1e-9": v.check.passed} for v in data.variants],
         "identification": {
-            run.fit.kind: {"fit": run.fit.to_json(), "truth": run.truth,
+            run.fit.kind: {"fit": run.fit.to_dict(), "truth": run.truth,
                            "truth_inside_ci95": {n: bool(run.fit.interval(n)[0] <= run.truth[n]
                                                          <= run.fit.interval(n)[1])
                                                  for n in run.fit.names if n in run.truth}}
@@ -55,21 +55,21 @@ def summary(data: ReportData) -> dict:
         "inner_loops": {f"J{d.joint}": {
             "gamma_achieved": d.synthesis.gamma_achieved, "order_full": d.full.nstates,
             "order_reduced": d.reduced.nstates, "passed": d.passed,
-            "verification": d.verification_reduced.to_json(),
-            "verification_full": d.verification_full.to_json(),
-            "parameter_box": d.robust.to_json() if d.robust else None}
+            "verification": d.verification_reduced.to_dict(),
+            "verification_full": d.verification_full.to_dict(),
+            "parameter_box": d.robust.to_dict() if d.robust else None}
             for d in data.inner_loops},
         "validation": None if not data.validation else {
-            "two_link_rig": data.validation["nominal"].to_json(),
-            "two_link_rig_arm_design": (data.validation["arm_nominal"].to_json()
+            "two_link_rig": data.validation["nominal"].to_dict(),
+            "two_link_rig_arm_design": (data.validation["arm_nominal"].to_dict()
                                         if data.validation.get("arm_nominal") is not None
                                         else None),
-            "two_link_rig_with_J5_pulley": data.validation["with_pulley"].to_json(),
-            "closed_loop_robustness": data.validation["closed_loop_robustness"].to_json(),
-            "six_joint": (data.validation["six_joint"].to_json()
+            "two_link_rig_with_J5_pulley": data.validation["with_pulley"].to_dict(),
+            "closed_loop_robustness": data.validation["closed_loop_robustness"].to_dict(),
+            "six_joint": (data.validation["six_joint"].to_dict()
                           if data.validation.get("six_joint") is not None else None)},
         "trajectory": None if not data.trajectory else {
-            "plan": data.trajectory["plan"].to_json(),
+            "plan": data.trajectory["plan"].to_dict(),
             "elasticity_comparison": data.trajectory["comparison"].to_dict(),
             "closed_loop": (data.trajectory["closed_loop"].to_dict()
                             if data.trajectory.get("closed_loop") is not None else None),
@@ -249,11 +249,12 @@ def _html(data: ReportData) -> str:
     pb = _table(["assembly variant", "states", "samples", "max relative error",
                  "holds to 1e-9"],
                 [(v.variant, v.states, v.check.samples, f"{v.check.max_relative_error:.2e}",
-                  "yes" if v.check.passed(1e-9) else "NO") for v in data.variants])
+                  "yes" if v.check.passed else "NO") for v in data.variants])
     q_rest = ", ".join(f"{v:.4f}" for v in data.rest_pose)
     forces = ", ".join(f"{v:.1f}" for v in data.rest_forces["F1"])
-    law = ("Karnopp stick-slip form of 2.22 (exact 2.22 outside |omega_m| < 0.01 rad/s; "
-           "inside, the drive sticks up to the breakaway torques of 2.22). The exact sign "
+    law = ("Karnopp stick-slip form of eq. (2.22) (exact eq. (2.22) outside "
+           "|omega_m| < 0.01 rad/s; inside, the drive sticks up to the breakaway torques of "
+           "eq. (2.22)). The exact sign "
            "law makes the non-back-drivable drive chatter at rest and CVODES stops with "
            "CV_TOO_MUCH_WORK." if s.friction_law == "karnopp" else
            "the exact friction law of the parameter set")
@@ -272,7 +273,7 @@ th{{background:#eee;}} img{{max-width:100%;}} code{{background:#f4f4f4;}}</style
 table units). Notes of the set:</p><pre>{esc(r.notes.strip())}</pre>
 {params}
 <h2>2. Linearised modes at the rest pose</h2>
-<p>Rest pose under gravity (equilibrium of the full model 2.40, four-element cables,
+<p>Rest pose under gravity (equilibrium of the full model eq. (2.40), four-element cables,
 DC motors with their screw-nut drives holding): q = [{q_rest}] rad, cable tensions
 F1 = F2 = [{forces}] N (the preloads; the cable creep of the four-element model leaves no
 other equilibrium than the one where gravity needs no cable force). Linearised with the
@@ -431,13 +432,14 @@ def _validation_html(data: ReportData) -> str:
         return ""
     esc = html.escape
     nom, pul, cl = v["nominal"], v["with_pulley"], v["closed_loop_robustness"]
-    rows = [(m.name, f"{m.value:.4g}", f"{pul.value(m.name):.4g}", f"{m.limit:.4g}", m.unit,
+    rows = [(m.name, f"{m.achieved:.4g}", f"{pul.value(m.name):.4g}", f"{m.required:.4g}",
+             m.unit,
              "yes" if m.passed else "NO") for m in nom.metrics]
     parts = ["<h2>8. Closed-loop validation (two-link rig: joints 5 and 6)</h2>",
              "<p>The inner controllers of section 7 (discretised at 200 Hz) and the outer "
-             "PD + gravity gains B.13 (3.16 as printed) on the nonlinear model: four-element "
-             "cables, screw-nut friction, drivers with the 48 V limit, sensor noise and "
-             "quantisation; the Table 3.2 move, without and with a gravity-compensating "
+             "PD + gravity gains eq. (B.13) (eq. (3.16) as printed) on the nonlinear model: "
+             "four-element cables, screw-nut friction, drivers with the 48 V limit, sensor "
+             "noise and quantisation; the Table 3.2 move, without and with a gravity-compensating "
              f"pulley pair on J5 (torque error {v['pulley_error_Nm']:.3g} N m). "
              "<code>cdhr validate</code> runs it from the command line.</p>",
              f"<p><b>{'PASSED' if nom.passed else 'FAILED'}</b> against the default "
@@ -525,9 +527,9 @@ def _closed_loop_html(t: dict) -> list[str]:
         if run is None:
             continue
         rep = run.report
-        peak = max((m.value for m in rep.metrics if m.name.startswith("peak current")),
+        peak = max((m.achieved for m in rep.metrics if m.name.startswith("peak current")),
                    default=float("nan"))
-        i_max = max((m.limit for m in rep.metrics if m.name.startswith("peak current")),
+        i_max = max((m.required for m in rep.metrics if m.name.startswith("peak current")),
                     default=float("nan"))
         band = "-"
         if run.gain_margin is not None:

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..models.system import System
+from ..results import Result, Status
+
+__all__ = ["ModalAnalysis", "Mode", "modal_analysis"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,14 +33,41 @@ class Mode:
         """True for a complex pair."""
         return abs(self.eigenvalue.imag) > 1e-9 * max(abs(self.eigenvalue), 1e-300)
 
+    def to_dict(self) -> dict[str, Any]:
+        """``{eigenvalue_1_s: [re, im], natural_frequency_rad_s, frequency_Hz, damping,
+        oscillatory, dominant_states}``."""
+        return {"eigenvalue_1_s": [self.eigenvalue.real, self.eigenvalue.imag],
+                "natural_frequency_rad_s": self.natural_frequency,
+                "frequency_Hz": self.frequency_hz, "damping": self.damping,
+                "oscillatory": self.oscillatory, "dominant_states": list(self.dominant_states)}
+
 
 @dataclass(frozen=True, eq=False)
-class ModalAnalysis:
-    """Eigen-analysis of f linearised at an operating point."""
+class ModalAnalysis(Result):
+    """Eigen-analysis of f linearised at an operating point.
+
+    Attributes
+    ----------
+    system_name : str
+    modes : tuple of Mode
+        One entry per real eigenvalue or conjugate pair, by increasing |lambda|.
+    x0 : numpy.ndarray
+        The operating point (state, SI).
+    """
 
     system_name: str
     modes: tuple[Mode, ...]
     x0: np.ndarray
+
+    @property
+    def status(self) -> Status:
+        """``solved``: the eigenvalues were computed (no requirement is attached)."""
+        return Status.SOLVED
+
+    @property
+    def stable(self) -> bool:
+        """Every eigenvalue has a non-positive real part."""
+        return all(m.eigenvalue.real <= 0 for m in self.modes)
 
     @property
     def oscillatory_modes(self) -> tuple[Mode, ...]:
@@ -51,6 +83,18 @@ class ModalAnalysis:
             rows.append(f"{lam:>26s} {m.natural_frequency:12.4g} {m.frequency_hz:9.4g} "
                         f"{m.damping:8.4f}  {', '.join(m.dominant_states)}")
         return "\n".join(rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{system, status, x0, modes: [Mode.to_dict()]}``."""
+        return {"system": self.system_name, "status": self.status.value, "x0": self.x0,
+                "modes": [m.to_dict() for m in self.modes]}
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Natural frequency against damping ratio of the oscillatory modes (see
+        :func:`cdhr_design.plotting.report_figures.plot_modes`)."""
+        from ..plotting.report_figures import plot_modes
+
+        return plot_modes(self, path=path)
 
 
 def modal_analysis(system: System, x0, u0=None, top: int = 2,

@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from ..models.system import System
+from .errors import SimulationInputError
 
 
 @dataclass(frozen=True)
@@ -142,11 +143,11 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     casadi.Function
         ``(x [nx], u [nu]) -> (x_next [nx], q [2])`` with q = (supplied, dissipated)
         energy over the period [J] (zeros without ``quadratures``); a system with symbolic
-        parameters (``meta["parameters"]``) gets them as a third input ``p``.
+        parameters (``system.parameters``) gets them as a third input ``p``.
     """
     if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
-        raise ValueError(f"rosenbrock_step: dt must be > 0 and substeps a positive integer, "
-                         f"got dt={dt!r}, substeps={substeps!r}")
+        raise SimulationInputError(f"rosenbrock_step: dt must be > 0 and substeps a positive "
+                                   f"integer, got dt={dt!r}, substeps={substeps!r}")
     key = (id(system), float(dt), int(substeps), tableau, bool(quadratures))
     hit = _STEPS.get(key)
     if hit is not None and hit[0] is system:
@@ -173,7 +174,7 @@ def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTab
     else:
         z = ca.SX.sym("z", nx)
         rhs = ca.substitute(system.xdot, system.x, z)
-    params = system.meta.get("parameters")
+    params = system.parameters
     pin = [] if params is None else [params]
     f = ca.Function("f", [z, system.u, *pin], [rhs])
     jac = ca.Function("J", [z, system.u, *pin], [ca.jacobian(rhs, z)])

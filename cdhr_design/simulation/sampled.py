@@ -17,40 +17,86 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from ..compile_cache import compiled
 from ..models.system import System
+from ..results import Result, Status
 from .rosenbrock import rosenbrock_step
-from .simulate import SimulationError, SimulationResult, _measurement_function, make_result
+from .simulate import (
+    SimulationError,
+    SimulationInputError,
+    SimulationResult,
+    make_result,
+    measurement_function,
+)
+
+__all__ = ["SampledRun", "period_function", "simulate_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
-class SampledRun:
+class SampledRun(Result):
     """Result of :func:`simulate_sampled`: the plant's histories and the controller's
-    per-sample log (``logs[k]`` is what the controller computed at ``t[k]``)."""
+    per-sample log (``logs[k]`` is what the controller computed at ``t[k]``).
+
+    Attributes
+    ----------
+    result : SimulationResult
+        The plant's histories (SI).
+    logs : numpy.ndarray
+        (N, n_log) the controller's log row of each sample (its own units).
+    z_final : numpy.ndarray
+        The controller's state after the last sample.
+    """
 
     result: SimulationResult
     logs: np.ndarray
     z_final: np.ndarray
 
+    @property
+    def status(self) -> Status:
+        """``solved``: the run reached its end (a diverging run raises)."""
+        return Status.SOLVED
+
+    def table(self) -> str:
+        """The plant run's table and the size of the controller log."""
+        return (f"{self.result.table()}\n  controller log  {self.logs.shape[0]} samples x "
+                f"{self.logs.shape[1] if self.logs.ndim > 1 else 1} values")
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"status", "result": SimulationResult.to_dict(), "logs", "z_final"}``."""
+        return {"status": self.status.value, "result": self.result.to_dict(),
+                "logs": self.logs, "z_final": self.z_final}
+
+    def plot(self, path: str | Path | None = None, **kw: Any) -> Any:
+        """The plant's outputs against time (see :meth:`SimulationResult.plot`)."""
+        return self.result.plot(path, **kw)
+
 
 _CACHE: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
 
 
-def _period(system: System, controller: ca.Function, measurements: Sequence[str],
-            dt: float, substeps: int, compile_c: bool = False) -> ca.Function:
-    """(plant and controller state, [reference; exogenous; parameters]) -> (next state,
-    [u; energies; log]) for one control period; cached per system and controller."""
+def period_function(system: System, controller: ca.Function, measurements: Sequence[str],
+                    dt: float, substeps: int, compile_c: bool = False) -> ca.Function:
+    """One control period of plant and discrete controller as a CasADi Function.
+
+    ``(s, [r; w; p]) -> (s_next, [u; q; log])``: ``s`` stacks the plant state and the
+    controller state; ``r``, ``w``, ``p`` are the reference, the exogenous signal and the
+    system's symbolic parameters; ``u`` the held command, ``q`` the (supplied,
+    dissipated) energy over the period [J] and ``log`` the controller's log row.  The
+    plant advances by ``substeps`` Rosenbrock steps over ``dt`` [s]
+    (:func:`~.rosenbrock.rosenbrock_step`).  Cached per system and controller."""
     key = (id(system), id(controller), tuple(measurements), dt, substeps, compile_c)
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is system and hit[1] is controller:
         return hit[2]
     plant = rosenbrock_step(system, dt, substeps)
-    meas = _measurement_function(system, measurements, symbolic=True)
-    params = system.meta.get("parameters")
+    meas = measurement_function(system, measurements, symbolic=True)
+    params = system.parameters
     p = ca.SX.sym("p", 0 if params is None else params.numel())
     pin = [] if params is None else [p]
     nx, nz = system.nx, controller.size1_in(0)
@@ -97,7 +143,7 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     progress : called with the fraction done after each of ``chunks`` pieces of the run
     chunks : number of pieces the run is evaluated in (progress; divergence is detected
         at the end of a piece and the run stopped there)
-    parameters : values of the system's symbolic parameters (``meta["parameters"]``, e.g.
+    parameters : values of the system's symbolic parameters (``system.parameters``, e.g.
         :func:`~cdhr_design.models.robots.build` with ``symbolic_cable``)
     compile_c : compile the period function with the system's C compiler (about 4 s the
         first time an expression is seen, then ~10x faster runs; the library is kept in
@@ -112,11 +158,12 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     ------
     SimulationError
         If the state stops being finite (a diverging loop), naming the piece of the run.
-    ValueError
-        If an array has the wrong shape.
+    SimulationInputError
+        If the duration or rate is not positive, or an array has the wrong shape.
     """
     if not (t_final > 0 and rate > 0):
-        raise ValueError("t_final and rate must be positive")
+        raise SimulationInputError(f"t_final and rate must be positive, got {t_final!r} s "
+                                   f"and {rate!r} Hz")
     dt = 1.0 / rate
     steps = max(1, int(round(t_final * rate)))
     nr, nw = controller.size1_in(2), controller.size1_in(3)
@@ -124,20 +171,22 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     ex = np.zeros((steps, nw)) if exogenous is None else np.asarray(exogenous, float)
     for name, arr, k in (("references", refs, nr), ("exogenous", ex, nw)):
         if arr.shape != (steps, k):
-            raise ValueError(f"{name}: expected shape ({steps}, {k}) (one row per sample "
-                             f"of {t_final:g} s at {rate:g} Hz), got {arr.shape}")
+            raise SimulationInputError(f"{name}: expected shape ({steps}, {k}) (one row per "
+                                       f"sample of {t_final:g} s at {rate:g} Hz), got "
+                                       f"{arr.shape}")
     x0 = np.asarray(x0, float).reshape(-1)
     z0 = np.asarray(z0, float).reshape(-1)
     if x0.size != system.nx or z0.size != controller.size1_in(0):
-        raise ValueError(f"x0/z0: expected {system.nx} and {controller.size1_in(0)} entries, "
-                         f"got {x0.size} and {z0.size}")
-    params = system.meta.get("parameters")
+        raise SimulationInputError(f"x0/z0: expected {system.nx} and "
+                                   f"{controller.size1_in(0)} entries, got {x0.size} and "
+                                   f"{z0.size}")
+    params = system.parameters
     n_p = 0 if params is None else params.numel()
     pv = np.zeros(0) if parameters is None else np.asarray(parameters, float).reshape(-1)
     if pv.size != n_p:
-        raise ValueError(f"parameters: system {system.name!r} has {n_p} symbolic "
-                         f"parameters, got {pv.size} values")
-    period = _period(system, controller, measurements, dt, substeps, compile_c)
+        raise SimulationInputError(f"parameters: system {system.name!r} has {n_p} symbolic "
+                                   f"parameters, got {pv.size} values")
+    period = period_function(system, controller, measurements, dt, substeps, compile_c)
     nx, nu = system.nx, system.nu
     sw = np.hstack([refs, ex, np.tile(pv, (steps, 1))]).T
     bounds = np.unique(np.linspace(0, steps, min(chunks, steps) + 1).round().astype(int))
@@ -154,7 +203,7 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
         outs[a:b] = np.asarray(o_hist).T
         if not np.all(np.isfinite(states[b])):
             raise SimulationError(f"rodas3: state not finite in [{a * dt:.4g}, {b * dt:.4g}] s "
-                                  "(the loop diverged)")
+                                  "(the loop diverged)", status="not_finite")
         if progress is not None:
             progress(b / steps)
     wall = time.perf_counter() - start

@@ -13,19 +13,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from pathlib import Path
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
 
-from ..errors import SolverError
 from ..models.system import System
+from ..results import Result, Status
+from .errors import SimulationError, SimulationInputError
+
+__all__ = ["METHODS", "Controller", "SimulationError", "SimulationInputError",
+           "SimulationResult", "make_result", "measurement_function", "simulate"]
 
 METHODS = ("cvodes", "idas", "bdf", "radau", "rodas3")
-
-
-class SimulationError(SolverError):
-    """The integrator failed; the message says when and with which status."""
 
 
 class Controller(Protocol):
@@ -45,8 +46,11 @@ class Controller(Protocol):
 
 
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
+class SimulationResult(Result):
     """Time histories of a simulation run (all SI).
+
+    A run that fails raises :class:`SimulationError`, so a result's ``status`` is always
+    ``solved``.
 
     Attributes
     ----------
@@ -54,6 +58,7 @@ class SimulationResult:
     x : (N+1, nx) states
     u : (N+1, nu) inputs held on [t_k, t_k+1) (the last row repeats the previous one)
     outputs : dict of name -> (N+1, k) arrays of the requested outputs
+    method : integration method; rate : sample rate [Hz]; wall_time : [s]
     energy : (N+1,) stored energy H(x(t)) [J]
     supplied_energy, dissipated_energy : (N+1,) time integrals of the supplied and
         dissipated power from t = 0 [J], integrated with the states (quadratures)
@@ -94,11 +99,46 @@ class SimulationResult:
         """Simulated time per wall-clock time."""
         return float(self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12)
 
-    def plot(self, outputs: Sequence[str] | None = None, **kw):
-        """Plot the outputs against time (see :func:`cdhr_design.plotting.plot_simulation`)."""
+    @property
+    def status(self) -> Status:
+        """``solved``: the integration reached ``t[-1]`` (a failure raises)."""
+        return Status.SOLVED
+
+    def table(self) -> str:
+        """System, method, samples, duration and timing of the run, one line each."""
+        rows = [f"simulation of {self.system_name} with {self.method}",
+                f"  duration        {self.t[-1] - self.t[0]:.6g} s in {len(self.t) - 1} "
+                f"samples at {self.rate:g} Hz",
+                f"  states, inputs  {len(self.state_names)}, {len(self.input_names)}",
+                f"  outputs         {', '.join(self.outputs) or '-'}",
+                f"  wall time       {self.wall_time:.4g} s (real-time factor "
+                f"{self.real_time_factor:.4g})"]
+        if self.energy.size:
+            rows.append(f"  energy          stored {self.energy[-1] - self.energy[0]:.6g} J, "
+                        f"supplied {self.supplied_energy[-1]:.6g} J, dissipated "
+                        f"{self.dissipated_energy[-1]:.6g} J")
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{system, method, rate_Hz, wall_time_s, status, state_names, input_names, t_s,
+        x, u, outputs: {name: (N+1, k) list}, energy_J, supplied_energy_J,
+        dissipated_energy_J}`` (SI)."""
+        return {"system": self.system_name, "method": self.method, "rate_Hz": self.rate,
+                "wall_time_s": self.wall_time, "status": self.status.value,
+                "state_names": list(self.state_names), "input_names": list(self.input_names),
+                "t_s": self.t, "x": self.x, "u": self.u,
+                "outputs": dict(self.outputs),
+                "energy_J": self.energy, "supplied_energy_J": self.supplied_energy,
+                "dissipated_energy_J": self.dissipated_energy}
+
+    def plot(self, path: str | Path | None = None, *, outputs: Sequence[str] | None = None,
+             **kw: Any) -> Any:
+        """The outputs against time, saved to ``path`` if given (see
+        :func:`cdhr_design.plotting.simulation.plot_simulation` for ``outputs``,
+        ``labels``, ``title``)."""
         from ..plotting.simulation import plot_simulation
 
-        return plot_simulation(self, outputs=outputs, **kw)
+        return plot_simulation(self, outputs=outputs, path=path, **kw)
 
 
 def _input_function(inputs, nu: int) -> Callable[[float], np.ndarray]:
@@ -108,12 +148,13 @@ def _input_function(inputs, nu: int) -> Callable[[float], np.ndarray]:
         def fun(t):
             u = np.asarray(inputs(t), dtype=float).reshape(-1)
             if u.size != nu:
-                raise ValueError(f"inputs(t) returned {u.size} values, the system has {nu}")
+                raise SimulationInputError(f"inputs(t) returned {u.size} values, the "
+                                           f"system has {nu}")
             return u
         return fun
     const = np.asarray(inputs, dtype=float).reshape(-1)
     if const.size != nu:
-        raise ValueError(f"inputs has {const.size} values, the system has {nu}")
+        raise SimulationInputError(f"inputs has {const.size} values, the system has {nu}")
     return lambda _t: const
 
 
@@ -167,24 +208,28 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     ------
     SimulationError
         If the integrator fails, with the time and the solver's message.
+    SimulationInputError
+        If the method, duration, rate, ``x0`` or ``inputs`` is wrong.
     """
     if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        raise SimulationInputError(f"method must be one of {METHODS}, got {method!r}")
     if not (t_final > 0 and rate > 0):
-        raise ValueError("t_final and rate must be positive")
+        raise SimulationInputError(f"t_final and rate must be positive, got {t_final!r} s "
+                                   f"and {rate!r} Hz")
     dt = 1.0 / rate
     steps = max(1, int(round(t_final * rate)))
     t = np.arange(steps + 1) * dt
     x = np.zeros(system.nx) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x.size != system.nx:
-        raise ValueError(f"x0 has {x.size} entries, the system has {system.nx} states")
+        raise SimulationInputError(f"x0 has {x.size} entries, the system has {system.nx} "
+                                   "states")
     ufun = _input_function(inputs, system.nu)
     names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
         if outputs is None else list(outputs)
     meas = None
     if controller is not None:
         controller.reset()
-        meas = _measurement_function(system, controller.measurements)
+        meas = measurement_function(system, controller.measurements)
     step = _stepper(system, dt, method, rtol, atol, compile_c, substeps)
     xs = np.zeros((steps + 1, system.nx))
     us = np.zeros((steps + 1, max(system.nu, 0)))
@@ -235,16 +280,17 @@ def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
     steps = len(t) - 1
     if not np.all(np.isfinite(xs)):
         bad = int(np.argmax(~np.all(np.isfinite(xs), axis=1)))
-        raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s")
-    params = system.meta.get("parameters")
+        raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s",
+                              status="not_finite")
+    params = system.parameters
     if params is None:
         yfun = system.output_function(list(names))
         hfun = system.energy_function
         pin: list = []
     else:
         if parameters is None:
-            raise ValueError(f"system {system.name!r} has symbolic parameters: give their "
-                             "values")
+            raise SimulationInputError(f"system {system.name!r} has symbolic parameters: "
+                                       "give their values")
         expr = ca.vertcat(*[ca.vec(system.outputs[n]) for n in names])
         yfun = ca.Function("y", [system.x, system.u, params], [expr])
         hfun = ca.Function("H", [system.x, params], [system.energy])
@@ -263,9 +309,16 @@ def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
                             dissipated_energy=np.concatenate([[0.0], np.cumsum(qs[:, 1])]))
 
 
-def _measurement_function(system: System, names: Sequence[str], symbolic: bool = False):
-    """(x, u) -> the named outputs or states, stacked: a numpy callable, or with
-    ``symbolic`` the CasADi Function."""
+def measurement_function(system: System, names: Sequence[str], symbolic: bool = False):
+    """(x, u) -> the named outputs or states of ``system``, stacked: a numpy callable, or
+    with ``symbolic`` the CasADi Function (x, u[, p]), ``p`` the system's symbolic
+    parameters if it has any.
+
+    Raises
+    ------
+    SimulationInputError
+        If a name is neither an output nor a state of ``system``.
+    """
     exprs = []
     for n in names:
         if n in system.outputs:
@@ -273,9 +326,9 @@ def _measurement_function(system: System, names: Sequence[str], symbolic: bool =
         elif n in system.state_names:
             exprs.append(system.x[system.state_index(n)])
         else:
-            raise KeyError(f"controller measurement {n!r} is neither an output nor a state "
-                           f"of {system.name!r}")
-    params = system.meta.get("parameters")
+            raise SimulationInputError(f"controller measurement {n!r} is neither an "
+                                       f"output nor a state of {system.name!r}")
+    params = system.parameters
     if symbolic:
         # (x, u[, p]): a system with symbolic parameters takes them as a third input
         pin = [] if params is None else [params]

@@ -52,15 +52,19 @@ from scipy import linalg
 from scipy.optimize import minimize
 from scipy.signal import cont2discrete
 
-from .inner import Check, Verification, verify
+from ..errors import InputError
+from ..results import Check, Result, Status
+from .export import state_space_json
 from .requirements import Requirements
+from .verification import TABLE_3_1_LINES, Verification, verify
 
-__all__ = ["ArmDesign", "ModalController", "ModelMargin", "least_damping", "optimise_arm"]
+__all__ = ["ArmDesign", "ArmProblem", "ModalController", "ModelMargin", "least_damping",
+           "optimise_arm", "requirement_table"]
 
 #: eigenvalues per model constrained: the least damped oscillatory pairs, the largest real
 N_PAIRS, N_REAL = 4, 2
-#: Table 3.1 lines in the order of :func:`~.inner.verify`
-LINES = ("e_dFc (ramp)", "dFc_dp", "dFc_ds", "t_r", "t_s,2%", "overshoot")
+#: Table 3.1 lines in the order of :func:`~.verification.verify`
+LINES = TABLE_3_1_LINES
 
 
 @dataclass(frozen=True)
@@ -124,13 +128,13 @@ class ModalController:
         res = (c @ vec).ravel() * np.linalg.solve(vec, b).ravel()
         integ = np.abs(lam) < 1e-9 * max(1.0, np.abs(lam).max())
         if integ.sum() != 1:
-            raise ValueError(f"modal fit: expected one integrator, the controller has "
+            raise InputError(f"modal fit: expected one integrator, the controller has "
                              f"{int(integ.sum())} poles at the origin")
         c_i = float(np.real(res[integ][0]))
         blocks = []
         rest = [(p, r) for p, r, z in zip(lam, res, integ, strict=True) if not z]
         if any(p.real >= 0 for p, _ in rest):
-            raise ValueError("modal fit: the controller has an unstable pole")
+            raise InputError("modal fit: the controller has an unstable pole")
         cplx = [(p, r) for p, r in rest if p.imag > 1e-9 * abs(p)]
         real = sorted([(p.real, r.real) for p, r in rest if abs(p.imag) <= 1e-9 * abs(p)])
         for p, r in cplx:
@@ -142,12 +146,12 @@ class ModalController:
                 try:
                     pool.append((-float(next(extra)), 0.0))
                 except StopIteration:
-                    raise ValueError(f"modal fit: {self.n_blocks} blocks, not enough extra "
+                    raise InputError(f"modal fit: {self.n_blocks} blocks, not enough extra "
                                      "poles to fill them") from None
             (p1, r1), (p2, r2) = pool.pop(0), pool.pop(0)
             blocks.append((p1 * p2, -(p1 + p2), -(r1 * p2 + r2 * p1), r1 + r2))
         if pool:
-            raise ValueError(f"modal fit: the controller has {len(cplx)} complex pairs and "
+            raise InputError(f"modal fit: the controller has {len(cplx)} complex pairs and "
                              f"{len(real)} real poles besides the integrator; "
                              f"{self.n_blocks} blocks cannot hold them")
         th = np.zeros(self.size)
@@ -201,7 +205,7 @@ class ModelMargin:
 
 
 @dataclass(frozen=True, eq=False)
-class ArmDesign:
+class ArmDesign(Result):
     """Result of :func:`optimise_arm`.
 
     Attributes
@@ -214,7 +218,8 @@ class ArmDesign:
     margins : per design model, the coupled closed loop's least damping
     relaxation : the least common relaxation r of the Table 3.1 lines (<= 0: all met)
     damping_required, scale_margin : the coupled targets used
-    status : "met", "relaxed" (the coupled targets hold, Table 3.1 relaxed by r) or
+    status : ``Status.PASSED`` when ``outcome`` is "met", else ``Status.FAILED``
+    outcome : "met", "relaxed" (the coupled targets hold, Table 3.1 relaxed by r) or
         "not met" (the coupled targets do not hold: see ``detail``)
     detail : the optimiser's message and counts
     iterations : optimiser iterations
@@ -230,7 +235,8 @@ class ArmDesign:
     relaxation: float
     damping_required: float
     scale_margin: float
-    status: str
+    status: Status
+    outcome: str
     detail: str
     iterations: int
     time_s: float
@@ -243,7 +249,44 @@ class ArmDesign:
     @property
     def passed(self) -> bool:
         """The coupled targets hold at every model and every Table 3.1 line is met."""
-        return self.status == "met"
+        return self.outcome == "met"
+
+    def table(self) -> str:
+        """Table 3.1 per joint (joints numbered 1..n), the least damping per model and the
+        optimiser's account."""
+        rows = ["Table 3.1 per joint on its held-joint plant (! = not met):",
+                requirement_table(self, range(1, len(self.controllers) + 1)), "",
+                f"{'model':28s} {'least damping':>13s} {'scaled':>8s} {'f [Hz]':>8s}"]
+        rows += [f"{m.label:28s} {m.damping:13.4f} {m.damping_scaled:8.4f} "
+                 f"{m.frequency_hz:8.3g}" for m in self.margins]
+        rows += ["", f"least damping {self.least_damping:.4f} (required "
+                 f"{self.damping_required:g}, and >= 0 with the gains x {self.scale_margin:g});"
+                 f" Table 3.1 relaxation {self.relaxation:+.4g}",
+                 f"{self.outcome} ({self.status}); optimiser: {self.detail}; "
+                 f"{self.time_s:.1f} s"]
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the controllers (continuous and Tustin-discretised ``{A, B, C, D}``,
+        error [N] -> command [per mille]), Table 3.1 per joint, the margins per model, the
+        relaxation, the targets, ``status``, ``outcome``, ``detail``, ``iterations``,
+        ``time_s``."""
+        return {
+            "n_blocks": self.structure.n_blocks,
+            "theta": np.asarray(self.theta, float).tolist(),
+            "controllers": [state_space_json(k) for k in self.controllers],
+            "discrete": [{k: np.atleast_2d(m).tolist() for k, m in zip("ABCD", d,
+                                                                        strict=True)}
+                         for d in self.discrete],
+            "verification": [{"stable": v.stable, "table_3_1": v.to_dict()}
+                             for v in self.verification],
+            "margins": [{"model": m.label, "least_damping": m.damping,
+                         "least_damping_scaled": m.damping_scaled,
+                         "frequency_Hz": m.frequency_hz} for m in self.margins],
+            "relaxation": self.relaxation, "damping_required": self.damping_required,
+            "scale_margin": self.scale_margin, "status": Status(self.status).value,
+            "outcome": self.outcome, "detail": self.detail, "iterations": self.iterations,
+            "time_s": self.time_s}
 
 
 def _eig_pairs(m: np.ndarray, dt: float):
@@ -258,8 +301,30 @@ def _eig_pairs(m: np.ndarray, dt: float):
     return lam, wl, vr, zeta, s, osc, real
 
 
-class _Problem:
-    """The constraint functions and their derivatives for SLSQP."""
+class ArmProblem:
+    """The constraints of :func:`optimise_arm` and their derivatives, for SLSQP.
+
+    Parameters
+    ----------
+    structure : ModalController
+        The controllers' structure.
+    theta0 : array_like, shape (n, structure.size)
+        Start parameters per joint; the optimiser's variable ``x`` is the scaled offset
+        from them plus the relaxation r (last entry).
+    models : sequence
+        Coupled models (``open_loop()``, ``closed_loop(inner)``, ``dt``).
+    plants : sequence
+        Per joint the held-joint loop on which Table 3.1 is checked.
+    req : Requirements
+    damping_min : float
+        Least damping ratio required of every model, -.
+    scale_margin : float
+        Inner-gain scale that must still be stable, -.
+    dt : float
+        Controller sample time, s.
+    points : int
+        Step-response samples of the Table 3.1 figures.
+    """
 
     def __init__(self, structure, theta0, models, plants, req, damping_min, scale_margin,
                  dt, points):
@@ -278,10 +343,12 @@ class _Problem:
         self._cache = {}
 
     def theta(self, x):
+        """Controller parameters per joint at the optimiser's variable ``x``."""
         return self.theta0 + self.width * x[:-1].reshape(self.theta0.shape)
 
     # -- coupled constraints --------------------------------------------------------
-    def _disc(self, th):
+    def discretised(self, th):
+        """Tustin (A, B, C, D) per joint at the parameters ``th``."""
         return [self.st.discrete(t, self.dt) for t in th]
 
     def _disc_jac(self, th):
@@ -313,7 +380,7 @@ class _Problem:
 
     def _coupled(self, x, grad: bool):
         th = self.theta(x)
-        disc = self._disc(th)
+        disc = self.discretised(th)
         djac = self._disc_jac(th) if grad else None
         o = self.st.order
         vals, grads = [], []
@@ -392,9 +459,9 @@ class _Problem:
         return v, (np.vstack(grads) if grad else None)
 
 
-def _margins(problem: _Problem, x, labels) -> tuple[ModelMargin, ...]:
+def _margins(problem: ArmProblem, x, labels) -> tuple[ModelMargin, ...]:
     th = problem.theta(x)
-    disc = problem._disc(th)
+    disc = problem.discretised(th)
     out = []
     for model, label in zip(problem.models, labels, strict=True):
         mats = [model.closed_loop([(a, b, k * c, k * d) for a, b, c, d in disc])
@@ -446,13 +513,13 @@ def optimise_arm(initial, plants, models, *, requirements: Requirements | None =
     req = requirements or Requirements()
     models = list(models)
     if not models:
-        raise ValueError("optimise_arm: no coupled models given")
+        raise InputError("optimise_arm: no coupled models given")
     n = len(initial)
     if len(plants) != n or models[0].n != n:
-        raise ValueError(f"optimise_arm: {n} controllers, {len(plants)} plants, models of "
+        raise InputError(f"optimise_arm: {n} controllers, {len(plants)} plants, models of "
                          f"{models[0].n} joints")
     if extra_blocks < 0:
-        raise ValueError("optimise_arm: extra_blocks must be >= 0")
+        raise InputError("optimise_arm: extra_blocks must be >= 0")
 
     def blocks_needed(k):
         lam = np.linalg.eigvals(np.atleast_2d(control.ss(k).A))
@@ -469,7 +536,7 @@ def optimise_arm(initial, plants, models, *, requirements: Requirements | None =
     dt = 1.0 / rate
     labels = list(labels) if labels is not None else [f"model {k}" for k in range(len(models))]
     plants = [control.ss(p) for p in plants]             # converted once, verified often
-    prob = _Problem(st, theta0, models, plants, req, damping_min, scale_margin, dt, points)
+    prob = ArmProblem(st, theta0, models, plants, req, damping_min, scale_margin, dt, points)
     x0 = np.zeros(theta0.size + 1)
     cons = [{"type": "ineq", "fun": lambda x: prob.coupled(x, False)[0],
              "jac": lambda x: prob.coupled(x, True)[1]},
@@ -506,14 +573,15 @@ def optimise_arm(initial, plants, models, *, requirements: Requirements | None =
     table_ok = all(v.passed for v in ver)
     relax = max(max((c.achieved / c.required - 1.0) for c in v.checks) if v.stable
                 else float("inf") for v in ver)
-    status = "met" if coupled_ok and table_ok else ("relaxed" if coupled_ok else "not met")
+    outcome = "met" if coupled_ok and table_ok else ("relaxed" if coupled_ok else "not met")
     detail = (f"SLSQP: {res.message} ({res.nit} iterations, {res.nfev} evaluations); "
               f"{len(models)} models x 2 gain scales, {N_PAIRS} least damped pairs and "
               f"{N_REAL} real eigenvalues each")
     return ArmDesign(structure=st, theta=th, controllers=conts, discrete=discs,
                      verification=ver, margins=margins, relaxation=float(relax),
                      damping_required=damping_min, scale_margin=scale_margin,
-                     status=status, detail=detail, iterations=int(res.nit),
+                     status=Status.PASSED if outcome == "met" else Status.FAILED,
+                     outcome=outcome, detail=detail, iterations=int(res.nit),
                      time_s=time.perf_counter() - t0)
 
 

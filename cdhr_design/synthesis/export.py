@@ -12,6 +12,7 @@ import json
 import control
 import numpy as np
 
+from ..errors import InputError
 from ..fileio import atomic_write_text
 
 METHODS = ("tustin", "zoh", "foh")
@@ -21,11 +22,11 @@ def discretise(controller: control.StateSpace, rate: float = 200.0, method: str 
                prewarp: float | None = None) -> control.StateSpace:
     """Discrete controller at ``rate`` [Hz] (``prewarp`` [rad/s] for Tustin)."""
     if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
     if not rate > 0:
-        raise ValueError(f"rate must be positive, got {rate}")
+        raise InputError(f"rate must be positive, got {rate}")
     if prewarp is not None and method != "tustin":
-        raise ValueError("pre-warping applies to the Tustin method only")
+        raise InputError("pre-warping applies to the Tustin method only")
     ss = control.ss(controller)
     return control.sample_system(ss, 1.0 / rate, method=method,
                                  prewarp_frequency=prewarp)
@@ -55,7 +56,7 @@ def c_header(sys_: control.StateSpace, name: str = "ctrl") -> str:
     u = C x + D y, then x <- A x + B y (one sample of the real-time loop).
     """
     if sys_.dt in (None, 0):
-        raise ValueError("c_header needs a discrete controller (see discretise)")
+        raise InputError("c_header needs a discrete controller (see discretise)")
     a, b, c, d = (np.atleast_2d(np.asarray(getattr(sys_, k), float))
                   for k in ("A", "B", "C", "D"))
     nx, ny, nu = a.shape[0], b.shape[1], c.shape[0]

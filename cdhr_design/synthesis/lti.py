@@ -16,6 +16,8 @@ import control
 import numpy as np
 from scipy import linalg
 
+from ..errors import InputError
+
 __all__ = ["ramp_response_at", "step_response_samples"]
 
 _BLOCK = 128
@@ -24,9 +26,9 @@ _BLOCK = 128
 def _matrices(system) -> tuple[np.ndarray, ...]:
     s = control.ss(system)
     if not s.isctime():
-        raise ValueError("a continuous-time system is required (dt = 0)")
+        raise InputError("a continuous-time system is required (dt = 0)")
     if s.ninputs != 1:
-        raise ValueError(f"a single-input system is required, got {s.ninputs} inputs")
+        raise InputError(f"a single-input system is required, got {s.ninputs} inputs")
     return tuple(np.atleast_2d(np.asarray(m, dtype=float)) for m in (s.A, s.B, s.C, s.D))
 
 
@@ -50,10 +52,10 @@ def step_response_samples(system, t: np.ndarray) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     n_t, n = t.size, a.shape[0]
     if n_t < 2:
-        raise ValueError("at least two instants are required")
+        raise InputError("at least two instants are required")
     h = float(t[1] - t[0])
     if not h > 0 or not np.allclose(np.diff(t), h, rtol=1e-9, atol=0.0):
-        raise ValueError("t must be uniformly spaced and increasing")
+        raise InputError("t must be uniformly spaced and increasing")
     if n == 0:
         return np.repeat(d, n_t, axis=1)
     m = np.zeros((n + 1, n + 1))

@@ -1,9 +1,9 @@
-"""Inner-loop plants from the models: cable pair G_p (3.7) and actuator G_a (3.9).
+"""Inner-loop plants from the models: cable pair G_p eq. (3.7) and actuator G_a eq. (3.9).
 
 Both come from linearising the foundation's components for one joint -- never from
 typed-in coefficients:
 
-- G_p(s) = dF(s) / v_a(s) [N/(m/s)]: the reduced cable pair 2.25 with the joint end
+- G_p(s) = dF(s) / v_a(s) [N/(m/s)]: the reduced cable pair eq. (2.25) with the joint end
   held (the joint motion enters the inner loop as the disturbance d_a);
 - G_a(s) = v_a(s) / u(s): the linear actuator 2.17 with its driver's PI current loop
   in torque mode (Table A.4 gains), output port free (the cable load is the
@@ -12,7 +12,7 @@ typed-in coefficients:
 Conventions that reproduce Table B.1a (found by reading the tables against each other):
 
 - cable normalisation: K1, c2, K3, c3 per unit length, strain rate 2 (v_a - v_j) / l_c
-  for the pair (2.25), l_c of Table A.4;
+  for the pair eq. (2.25), l_c of Table A.4;
 - N_t = p / (2 pi N_g) [m/rad] (pitch 3 mm/rev, N_g = 212.34);
 - inertia at the motor: rotor plus gearbox, J_m + J_g (Table A.4);
 - the driver's torque command u is in per mille of the motor's rated torque
@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..errors import InputError, ModelError
 from ..models import actuator as act
 from ..models import cable as cab
 from ..models.ports import assemble
@@ -38,7 +39,7 @@ TORQUE_UNITS = ("permille", "Nm")
 
 @dataclass(frozen=True, eq=False)
 class Factored:
-    """A SISO transfer function in the factored form of B.1/B.2:
+    """A SISO transfer function in the factored form of eqs. (B.1), (B.2):
     K_dc prod(1 + s/z_i) / prod(1 + s/p_i), zeros and poles as positive rates [rad/s]."""
 
     dc_gain: float
@@ -66,22 +67,23 @@ class JointPlants:
 
     @property
     def cable_factored(self) -> Factored:
-        """K_pdc, z_p, (p_p1, p_p2) of B.1."""
+        """K_pdc, z_p, (p_p1, p_p2) of eq. (B.1)."""
         return Factored.of(self.cable)
 
     @property
     def actuator_factored(self) -> Factored:
-        """K_adc, z_a, (p_a1, p_a2, p_a3) of B.2."""
+        """K_adc, z_a, (p_a1, p_a2, p_a3) of eq. (B.2)."""
         return Factored.of(self.actuator)
 
     @property
     def loop(self) -> control.TransferFunction:
-        """P = G_p G_a (3.11): command -> cable force difference [N / command unit]."""
+        """P = G_p G_a, eq. (3.11): command -> cable force difference [N / command unit]."""
         return self.cable * self.actuator
 
 
 def cable_plant(robot: Robot, joint: int) -> control.TransferFunction:
-    """G_p = dF / v_a of joint ``joint`` (1-based) from the cable pair 2.25 [N s/m]."""
+    """G_p = dF / v_a of joint ``joint`` (1-based) from the cable pair of eq. (2.25)
+    [N s/m]; the form of eq. (3.7)."""
     i = _index(robot, joint)
     mat = robot.cable_material
     pair = cab.cable_pair(1, length=robot.cables.length[i], preload=robot.cables.preload[i],
@@ -96,12 +98,12 @@ def cable_plant(robot: Robot, joint: int) -> control.TransferFunction:
 
 def actuator_plant(robot: Robot, joint: int, torque_unit: str = "permille"
                    ) -> tuple[control.TransferFunction, float]:
-    """G_a = v_a / u of joint ``joint`` under the driver's PI current loop.
+    """G_a = v_a / u of joint ``joint`` under the driver's PI current loop, eq. (3.9).
 
     Returns the TF and the command scale [N m per command unit].
     """
     if torque_unit not in TORQUE_UNITS:
-        raise ValueError(f"torque_unit must be one of {TORQUE_UNITS}, got {torque_unit!r}")
+        raise InputError(f"torque_unit must be one of {TORQUE_UNITS}, got {torque_unit!r}")
     i = _index(robot, joint)
     m, d = robot.motor, robot.driver
     a = act.actuator(1, resistance=m.resistance[i], inductance=m.inductance[i],
@@ -128,7 +130,7 @@ def joint_plants(robot: Robot | str, joint: int, torque_unit: str = "permille"
 
 @dataclass(frozen=True, eq=False)
 class NominalPlants:
-    """Nominal plants of B.4: G_pn = K_pn (1 + s/z_p) / (s (1 + s/p_p)),
+    """Nominal plants of eq. (B.4): G_pn = K_pn (1 + s/z_p) / (s (1 + s/p_p)),
     G_an = K_an / (1 + s/p_a)."""
 
     cable: control.TransferFunction
@@ -141,12 +143,13 @@ class NominalPlants:
 
     @property
     def loop(self) -> control.TransferFunction:
-        """P_n = G_pn G_an (3.12)."""
+        """P_n = G_pn G_an, eq. (3.12) [N / command unit]."""
         return self.cable * self.actuator
 
 
 def nominal(plants: JointPlants, bandwidth: float = 100.0) -> NominalPlants:
-    """Nominal plants by the rule B.3: poles well below the band become integrators
+    """Nominal plants by the rule of eq. (B.3), giving eq. (B.4): poles well below the band
+    become integrators
     (1 + s/p ~ s/p), poles and zeros far above ``bandwidth`` [rad/s] are dropped.
 
     The cable's slowest pole p_p1 (~5e-5 rad/s, the creep of c_2) becomes the integrator:
@@ -156,7 +159,7 @@ def nominal(plants: JointPlants, bandwidth: float = 100.0) -> NominalPlants:
     c, a = plants.cable_factored, plants.actuator_factored
     p_slow, p_p = c.poles[0], c.poles[1]
     if p_slow > 1e-2 * bandwidth:
-        raise ValueError(f"joint {plants.joint}: slowest cable pole {p_slow:.3g} rad/s is "
+        raise ModelError(f"joint {plants.joint}: slowest cable pole {p_slow:.3g} rad/s is "
                          "not well below the band: no integrator approximation")
     k_pn = c.dc_gain * p_slow
     z_p = c.zeros[0]
@@ -164,7 +167,7 @@ def nominal(plants: JointPlants, bandwidth: float = 100.0) -> NominalPlants:
     g_pn = k_pn * (1 + s / z_p) / (s * (1 + s / p_p))
     slow = [p for p in a.poles if p < bandwidth]
     if len(slow) != 1 or any(z < bandwidth for z in a.zeros):
-        raise ValueError(f"joint {plants.joint}: actuator has {len(slow)} poles below "
+        raise ModelError(f"joint {plants.joint}: actuator has {len(slow)} poles below "
                          f"{bandwidth:g} rad/s; the first-order nominal form needs one")
     p_a = slow[0]
     g_an = a.dc_gain / (1 + s / p_a)
@@ -179,5 +182,5 @@ def _index(robot: Robot, joint: int) -> int:
         return names.index(label)
     if 1 <= joint <= robot.n_joints and not robot.joint_names:
         return joint - 1
-    raise ValueError(f"robot {robot.name!r} has no joint {joint} (joints: "
+    raise InputError(f"robot {robot.name!r} has no joint {joint} (joints: "
                      f"{', '.join(names)})")

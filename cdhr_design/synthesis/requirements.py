@@ -1,5 +1,5 @@
 """Time-domain requirements of the inner force loop (Table 3.1, Table B.2) and their
-translation into mixed-sensitivity weights W1, W2, W3 (3.5; compare B.7-B.10).
+translation into mixed-sensitivity weights W1, W2, W3 (eq. (3.5); compare B.7-B.10).
 
 Rules (second-order prototype; each documented where applied):
 
@@ -35,6 +35,7 @@ from pathlib import Path
 import control
 import numpy as np
 
+from ..errors import InputError
 from ..params.io import ParameterError, read_toml
 
 
@@ -69,13 +70,13 @@ class Requirements:
     def __post_init__(self):
         for name, value in self.__dict__.items():
             if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"requirement {name}: expected a positive number, got "
+                raise InputError(f"requirement {name}: expected a positive number, got "
                                  f"{value!r}")
         if not self.overshoot < 1:
-            raise ValueError(f"requirement overshoot: expected a fraction below 1, got "
+            raise InputError(f"requirement overshoot: expected a fraction below 1, got "
                              f"{self.overshoot}")
         if self.ws_rad_s <= self.wp_rad_s:
-            raise ValueError("requirements: the sensor disturbance frequency must lie above "
+            raise InputError("requirements: the sensor disturbance frequency must lie above "
                              "the direct-path one")
 
     @property
@@ -154,7 +155,8 @@ class Weights:
 
 def weights(req: Requirements, actuator_pole: float, roll_off_gain: float | None = None,
             near_integrator: float = 1e-2) -> Weights:
-    """W1, W2, W_T from the requirements (rules in the module docstring).
+    """W1, W2, W_T of the mixed-sensitivity problem eq. (3.5) from the requirements (rules
+    in the module docstring; compare eqs. (B.7)-(B.10)).
 
     Parameters
     ----------
@@ -197,7 +199,16 @@ def weights(req: Requirements, actuator_pole: float, roll_off_gain: float | None
 
 
 def paper_weights(joint: int) -> Weights:
-    """B.7-B.10 as printed (W3 of B.8 taken as W_T)."""
+    """The weights of eqs. (B.7)-(B.10) as printed (W3 of eq. (B.8) taken as W_T), for
+    joint 5 or 6 of the prototype.
+
+    Raises
+    ------
+    InputError
+        For a joint the appendix gives no weights for.
+    """
+    if joint not in (5, 6):
+        raise InputError(f"paper weights eqs. (B.7)-(B.10) exist for joints 5 and 6, not {joint!r}")
     s = control.tf("s")
     w1 = 0.69 * (s**2 + 4.99 * s + 12.47) / ((s + 0.14) * (s + 2.5e-5))
     w3 = 1000 * (s**2 + 83.34 * s + 3473) / (s**2 + 2802 * s + 3.92e6)

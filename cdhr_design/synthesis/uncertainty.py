@@ -1,12 +1,12 @@
-"""Multiplicative uncertainty weight W_u (3.13) from the parameter uncertainty and the
+"""Multiplicative uncertainty weight W_u eq. (3.13) from the parameter uncertainty and the
 neglected dynamics.
 
-The relative error |(P - P_n) / P_n| of the real loop plant P = G_p G_a (3.11) against
-the nominal P_n (3.12) is evaluated on a frequency grid for every cable parameter set in
+The relative error |(P - P_n) / P_n| of the real loop plant P = G_p G_a eq. (3.11) against
+the nominal P_n eq. (3.12) is evaluated on a frequency grid for every cable parameter set in
 the uncertainty box (Table A.2 value +- its uncertainty: all 16 corners, the centre and
 random interior points), its maximum is the envelope l(w), and W_u is a stable
 minimum-phase rational function with |W_u(jw)| >= l(w) on the whole grid, fitted in
-log-magnitude (second order by default, the structure of B.5).
+log-magnitude (second order by default, the structure of eq. (B.5)).
 """
 
 from __future__ import annotations
@@ -109,7 +109,8 @@ def fit_weight(w: np.ndarray, envelope: np.ndarray, order: int = 2) -> tuple[
 
 def uncertainty_weight(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
                        w: np.ndarray | None = None, order: int = 2) -> UncertaintyWeight:
-    """W_u of 3.13 for one joint (compare B.5/B.6)."""
+    """W_u of eq. (3.13) for one joint (compare eqs. (B.5), (B.6)); ``w`` the frequency
+    grid [rad/s]."""
     w = np.logspace(-7, 5, 241) if w is None else np.asarray(w, float)
     env, n = relative_error_envelope(robot, joint, w)
     tf, margin = fit_weight(w, env, order)

@@ -1,15 +1,17 @@
 """A plan executed in closed loop: the cascade of Fig. 3.10 tracking the planned joint path
 on the nonlinear robot (the validator's model and hardware), and the end-effector
 deviation that results -- the counterpart of the open-loop replays of :mod:`.ocp`.
+The replay is a result of the protocol of :mod:`cdhr_design.results` (``status``,
+``passed``, ``table()``, ``to_dict()``, ``to_json()``, ``plot()``).
 
 An optimal plan (:mod:`.ocp`) also knows the cable forces that produce its motion on the
 elastic model; :func:`plan_feedforward` turns them into the cascade's force feed-forward
-(what the outer law 3.16 does not already command on the planned path), so the feedback
+(what the outer law eq. (3.16) does not already command on the planned path), so the feedback
 only corrects what the plan did not foresee.
 
 The cascade tracks joint angles; what the task needs is the end effector on its path.
 The deviation measured here is therefore the whole chain's: joint tracking errors of the
-soft outer loop (3.16), cable elasticity between motor and joint, friction -- and, on a
+soft outer loop (eq. (3.16)), cable elasticity between motor and joint, friction -- and, on a
 long arm, whether the joints' force loops (each designed on its own joint) are stable
 together: the replay also linearises the closed loop at poses along the path
 (:func:`~cdhr_design.validation.stability.inner_gain_margin`) and reports the range of
@@ -22,12 +24,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+from ..results import Result, Status
 from ..validation.design import CascadeDesign
 from ..validation.trajectory import PathTrajectory
 
 
 @dataclass(frozen=True, eq=False)
-class ClosedLoopReplay:
+class ClosedLoopReplay(Result):
     """A plan followed by the cascade.
 
     Attributes
@@ -45,6 +49,9 @@ class ClosedLoopReplay:
         (:class:`~cdhr_design.validation.stability.GainMargin`), or None
     feedforward : whether the plan's cable forces were fed forward
         (:func:`plan_feedforward`)
+
+    :attr:`status` is ``PASSED`` when the validator's report passes (every metric within
+    its limit), else ``FAILED``.
     """
 
     t: np.ndarray
@@ -61,8 +68,13 @@ class ClosedLoopReplay:
     gain_margin: object = field(default=None, repr=False)
     feedforward: bool = False
 
+    @property
+    def status(self) -> Status:
+        """``PASSED`` when the validator's report of the run passes, else ``FAILED``."""
+        return Status.PASSED if self.report.passed else Status.FAILED
+
     def table(self) -> str:
-        """One line of deviations [mm]."""
+        """One line of deviations [mm] (and the linearised closed loop along the path)."""
         slow = f", {self.time_scale:.3g} x slower" if self.time_scale != 1.0 else ""
         line = (f"closed loop ({self.source}{slow}): RMS {1e3 * self.rms_deviation:.2f} mm, max "
                 f"{1e3 * self.max_deviation:.2f} mm along the path, "
@@ -80,20 +92,36 @@ class ClosedLoopReplay:
             margin = {"stable_as_designed": self.gain_margin.stable_as_designed,
                       "stable_inner_gain_scales": [lo, hi],
                       "poses": len(self.gain_margin.poses)}
-        return {"source": self.source, "time_scale": self.time_scale,
+        report = self.report
+        validation = report.to_dict() if hasattr(report, "to_dict") else report.to_json()
+        return {"source": self.source, "status": self.status.value,
+                "time_scale": self.time_scale,
                 "force_feedforward": self.feedforward,
                 "linearised": margin,
                 "rms_deviation_m": self.rms_deviation,
                 "max_deviation_m": self.max_deviation,
                 "target_deviation_m": self.target_deviation,
                 "final_deviation_m": self.final_deviation,
-                "validation": self.report.to_json()}
+                "validation": validation}
+
+    def plot(self, path=None, **kw):
+        """The end-effector deviation against time [mm, s]
+        (:func:`cdhr_design.plotting.ocp.plot_closed_loop`)."""
+        from ..plotting.ocp import plot_closed_loop
+
+        return plot_closed_loop(self, path=path, **kw)
 
 
 def joint_path(plan) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, object, float, str]:
     """(t [s], q [rad], qd [rad/s] or None, TrackingReference, time scale, label) of a
     :class:`~.ocp.OcpResult` (its planned joint angles) or a
-    :class:`~.ocp.TrackingReference` (the kinematic plan)."""
+    :class:`~.ocp.TrackingReference` (the kinematic plan).
+
+    Raises
+    ------
+    TypeError
+        If ``plan`` is neither.
+    """
     from .ocp import OcpResult, TrackingReference
 
     if isinstance(plan, OcpResult):
@@ -115,8 +143,8 @@ def plan_feedforward(plan, design: CascadeDesign) -> np.ndarray:
 
     The plan (an OCP on the elastic model) gives the force difference dF_plan of every
     cable pair along its path, which holds the links on it:
-    M(q) qdd + c(q, qd) + g(q) = J_l^T dF_plan + tau_pulley (2.40).  The outer law 3.16
-    already commands dF_law(q, qd, q_d) -- the gravity term and the damping -- so the
+    M(q) qdd + c(q, qd) + g(q) = J_l^T dF_plan + tau_pulley (eq. (2.40)).  The outer law
+    of eq. (3.16) already commands dF_law(q, qd, q_d) -- the gravity term and the damping -- so the
     feed-forward is what is left with no tracking error:
 
         dF_ff = dF_plan - dF_law(q_plan, qd_plan, q_d = q_plan)
@@ -135,7 +163,7 @@ def plan_feedforward(plan, design: CascadeDesign) -> np.ndarray:
 
     Raises
     ------
-    ValueError
+    InputError
         If the plan's model has no cable forces (a rigid-cable plan) or another joint count.
     """
     import casadi as ca
@@ -146,14 +174,14 @@ def plan_feedforward(plan, design: CascadeDesign) -> np.ndarray:
     model = plan.model
     n = design.robot.n_joints
     if model is None or "cables.dF" not in model.output_names:
-        raise ValueError("plan_feedforward: the plan's model has no cable forces (plan on "
+        raise InputError("plan_feedforward: the plan's model has no cable forces (plan on "
                          "an elastic cable model)")
     if plan.reference.n_joints != n:
-        raise ValueError(f"plan_feedforward: the plan has {plan.reference.n_joints} joints, "
+        raise InputError(f"plan_feedforward: the plan has {plan.reference.n_joints} joints, "
                          f"the design's robot {n}")
-    options = model.meta.get("options")
+    options = (model.robot_model.options if model.robot_model else None)
     if design.pulley_tables() and not getattr(options, "pulleys", None):
-        raise ValueError("plan_feedforward: the design has gravity-compensating pulleys and "
+        raise InputError("plan_feedforward: the design has gravity-compensating pulleys and "
                          "the plan's model none (its cable forces would carry the pulleys' "
                          "torque): plan on the robot with its pulleys")
     out = model.output_function(["chain.q", "chain.qdot", "cables.dF"])
@@ -177,7 +205,7 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
     plan : :class:`~.ocp.OcpResult` or :class:`~.ocp.TrackingReference`
     design : the cascade for the plan's robot
         (:func:`~cdhr_design.validation.design.synthesised_design`)
-    hardware, requirements : as :func:`~cdhr_design.validation.validate.validate`
+    hardware, requirements : as :func:`~cdhr_design.validation.validator.validate`
     hold, rest : time at the start pose before the path and at its end after it [s]
     compile_c : JIT-compile the run (pays off for long paths and many joints)
     slow_down : if the path needs a motor beyond its nominal speed (an OCP bounds the
@@ -196,16 +224,16 @@ def closed_loop_replay(plan, design: CascadeDesign, *, hardware=None, requiremen
 
     Raises
     ------
-    ValueError
+    InputError
         If the plan is for another robot (joint count) or the path is too fast for the
-        actuators (:class:`~cdhr_design.validation.validate.ValidationError`).
+        actuators (:class:`~cdhr_design.validation.validator.ValidationError`).
     """
-    from ..validation.validate import validate
+    from ..validation.validator import validate
     from .ocp import TrackingReference
 
     t, q, qd, ref, scale, label = joint_path(plan)
     if q.shape[1] != design.robot.n_joints:
-        raise ValueError(f"closed_loop_replay: the plan has {q.shape[1]} joints, the design's "
+        raise InputError(f"closed_loop_replay: the plan has {q.shape[1]} joints, the design's "
                          f"robot {design.robot.name} {design.robot.n_joints}")
     ff = None
     if feedforward and not isinstance(plan, TrackingReference):

@@ -18,11 +18,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Robot, load_robot
+from ..results import Result, Status
 from ..synthesis.arm import ArmDesign, least_damping, optimise_arm, requirement_table
 from ..synthesis.requirements import Requirements
 from .coupled import CoupledModels, coupled_models
-from .design import CascadeDesign, InnerController, joint_numbers, synthesised_design
-from .stability import GainMargin
+from .design import (
+    CascadeDesign,
+    InnerController,
+    ValidationError,
+    joint_numbers,
+    synthesised_design,
+)
+from .stability import GainMargin, stable_interval
 
 __all__ = ["ArmDesignResult", "CoupledVerification", "arm_design", "damping_range_of",
            "coupled_gain_margin", "coupled_verification", "design_poses", "read_poses"]
@@ -55,7 +62,7 @@ def design_poses(path_poses=None, q_min=None, q_max=None, n_grid: int = 8,
         u = qmc.Halton(d=lo.size, scramble=True, seed=seed).random(int(n_grid))
         parts.append(lo + u * (hi - lo))
     if not parts:
-        raise ValueError("design_poses: no poses (give the path's or the joint limits)")
+        raise ValidationError("design_poses: no poses (give the path's or the joint limits)")
     return np.vstack(parts)
 
 
@@ -111,14 +118,12 @@ def coupled_gain_margin(models: CoupledModels, inner, scale_max: float = 4.0,
     closed-loop matrix is affine in k, searched on ``points`` values in
     (0, ``scale_max``] (an interval narrower than the step can be missed) and the ends
     refined by bisection to 1e-4."""
-    from .stability import _stable_interval
-
     lower, upper = [], []
     for m in models:
         m1 = m.closed_loop(inner)
         m2 = m.closed_loop([(c.A, c.B, 2 * c.C, 2 * c.D) if isinstance(c, InnerController)
                             else (c[0], c[1], 2 * c[2], 2 * c[3]) for c in inner])
-        lo, hi = _stable_interval(m1, m2 - m1, scale_max, points)
+        lo, hi = stable_interval(m1, m2 - m1, scale_max, points)
         lower.append(lo)
         upper.append(hi)
     return GainMargin(poses=np.array([m.q for m in models]), lower=np.array(lower),
@@ -126,7 +131,7 @@ def coupled_gain_margin(models: CoupledModels, inner, scale_max: float = 4.0,
 
 
 @dataclass(frozen=True, eq=False)
-class CoupledVerification:
+class CoupledVerification(Result):
     """A design's coupled closed loop on a set of models: per model the least damping
     ratio and the stable range of the common inner-gain scale, against the acceptance.
 
@@ -166,9 +171,46 @@ class CoupledVerification:
         return float(np.mean(self.damping > 0))
 
     @property
-    def passed(self) -> bool:
-        """Least damping and gain-scale range met at every model."""
-        return not self.failing
+    def status(self) -> Status:
+        """``PASSED`` when the least damping and the gain-scale range are met at every
+        model, else ``FAILED``."""
+        return Status.FAILED if self.failing else Status.PASSED
+
+    def table(self) -> str:
+        """Per model its least damping and stable scales, then the verdict."""
+        rows = [f"{'model':44s} {'least damping':>13s} {'stable scales':>15s}"]
+        for k, label in enumerate(self.labels):
+            scales = ("-" if self.margin is None else
+                      f"{self.margin.lower[k]:6.3g}-{self.margin.upper[k]:<8.3g}")
+            rows.append(f"{label:44s} {self.damping[k]:+13.4f} {scales:>15s}")
+        rows.append(f"required: least damping {self.damping_required:g}, stable scales 1 to "
+                    f"{self.scale_required:g}; stable models "
+                    f"{100 * self.stable_fraction:.0f} %")
+        rows.append("PASSED" if self.passed else "NOT MET: " + "; ".join(self.failing))
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict:
+        """Verdict, acceptance and per model the least damping and stable scales [-]."""
+        out = {"status": self.status.value, "passed": self.passed,
+               "failing": list(self.failing), "damping_required": self.damping_required,
+               "scale_required": self.scale_required,
+               "least_damping": float(np.min(self.damping)),
+               "stable_fraction": self.stable_fraction,
+               "models": [{"model": label, "least_damping": float(self.damping[k])}
+                          for k, label in enumerate(self.labels)]}
+        if self.margin is not None:
+            out["stable_inner_gain_scales"] = list(self.margin.interval)
+            for k, row in enumerate(out["models"]):
+                row["stable_inner_gain_scales"] = [float(self.margin.lower[k]),
+                                                   float(self.margin.upper[k])]
+        return out
+
+    def plot(self, path=None, **kw):
+        """Least damping and stable inner-gain scales per model
+        (:func:`~cdhr_design.plotting.arm.plot_coupled_verification`)."""
+        from ..plotting.arm import plot_coupled_verification
+
+        return plot_coupled_verification(self, path, **kw)
 
 
 def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=None, *,
@@ -181,7 +223,7 @@ def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=No
 
     Raises
     ------
-    ValueError
+    ValidationError
         If the models were linearised for another control law (outer gains, reading,
         feed-forward, pulleys): the inner controllers are all that may differ.
     """
@@ -189,9 +231,9 @@ def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=No
 
     key = law_key(design)
     if any(m.law and m.law != key for m in models):
-        raise ValueError("coupled_verification: the models were linearised for another "
-                         "outer law (gains, reading, feed-forward or pulleys) than the "
-                         "design's; build them with coupled_models(design, ...)")
+        raise ValidationError("coupled_verification: the models were linearised for another "
+                              "outer law (gains, reading, feed-forward or pulleys) than the "
+                              "design's; build them with coupled_models(design, ...)")
 
     labels = tuple(labels) if labels is not None else tuple(
         f"tau_d {m.cable_damping_time:g} s, q = [{', '.join(f'{v:.2f}' for v in m.q)}]"
@@ -205,7 +247,7 @@ def coupled_verification(design: CascadeDesign, models: CoupledModels, labels=No
 
 
 @dataclass(frozen=True, eq=False)
-class ArmDesignResult:
+class ArmDesignResult(Result):
     """Result of :func:`arm_design`.
 
     Attributes
@@ -275,9 +317,10 @@ class ArmDesignResult:
         return tuple(out)
 
     @property
-    def passed(self) -> bool:
-        """Table 3.1 on every joint and the coupled targets at every model."""
-        return not self.failing
+    def status(self) -> Status:
+        """``PASSED`` when Table 3.1 holds on every joint and the coupled targets at every
+        model (nothing :attr:`failing`), else ``FAILED``."""
+        return Status.FAILED if self.failing else Status.PASSED
 
     def table(self) -> str:
         """The verification: Table 3.1 per joint, then the coupled loop per model."""
@@ -326,16 +369,17 @@ class ArmDesignResult:
             disc = control.ss(c.A, c.B, c.C, c.D, c.dt)
             inner.append({"joint": j, "continuous": state_space_json(k),
                           "discrete": state_space_json(disc),
-                          "table_3_1": v.to_json(), "stable_on_own_plant": v.stable})
+                          "table_3_1": v.to_dict(), "stable_on_own_plant": v.stable})
         lo, hi = self.margin.interval
         return {
-            "kind": "cdhr arm design", "robot": self.design.robot.name,
+            "kind": "cdhr arm design", "status": self.status.value,
+            "robot": self.design.robot.name,
             "rate_Hz": self.design.rate,
             "inner": inner,
             "outer": {"reading": self.design.outer_reading,
                       "K_P": self.design.outer.K_P.tolist(),
                       "K_D": self.design.outer.K_D.tolist(),
-                      "units": ("K_P [N/rad], K_D [N s/m] (3.16 as printed)"
+                      "units": ("K_P [N/rad], K_D [N s/m] (eq. (3.16) as printed)"
                                 if self.design.outer_reading == "cable" else
                                 "K_P [N m/rad], K_D [N m s/rad]")},
             "feedforward": {"friction": self.design.friction_feedforward,
@@ -345,7 +389,7 @@ class ArmDesignResult:
             "cable_damping_range_s": list(self.damping_range),
             "verification": {
                 "passed": self.passed, "failing": list(self.failing),
-                "status": self.synthesis.status,
+                "status": self.synthesis.outcome,
                 "least_damping": float(self.coupled.damping.min()),
                 "damping_required": self.damping_required,
                 "stable_inner_gain_scales": [lo, hi],
@@ -366,12 +410,12 @@ class ArmDesignResult:
                 "poses": len(self.check[0]), "least_damping": float(np.min(self.check[1]))},
             "optimiser": self.synthesis.detail, "time_s": self.time_s}
 
-    def plot(self, path=None):
+    def plot(self, path=None, **kw):
         """Least damping and stable inner-gain scales per model, arm design against the
         per-joint start (:func:`~cdhr_design.plotting.arm.plot_arm_design`)."""
         from ..plotting.arm import plot_arm_design
 
-        return plot_arm_design(self, path)
+        return plot_arm_design(self, path, **kw)
 
 
 def arm_design(robot: Robot | str, poses, *, damping_range=None,
@@ -418,14 +462,15 @@ def arm_design(robot: Robot | str, poses, *, damping_range=None,
     lo, hi = (float(v) for v in (damping_range_of(robot) if damping_range is None
                                  else damping_range))
     if not (0 <= lo <= hi):
-        raise ValueError(f"damping range: expected 0 <= low <= high [s], got {lo:g}, {hi:g}")
+        raise ValidationError(f"damping range: expected 0 <= low <= high [s], got {lo:g}, "
+                              f"{hi:g}")
     nums = joint_numbers(robot)
     say(f"per-joint designs of {', '.join(f'J{j}' for j in nums)} (chapter 3) ...")
     designs = {j: design_inner_loop(robot, j, requirements=req, robust=False,
                                     method=synthesis) for j in nums}
     if kp is None or kd is None:
         from ..synthesis.outer import outer_gains
-        from .validate import ValidationRequirements
+        from .validator import ValidationRequirements
 
         vr = ValidationRequirements()
         rule = outer_gains(robot.n_joints, vr.force_error_constant_N,

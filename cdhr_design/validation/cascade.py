@@ -4,8 +4,9 @@ Every sample (200 Hz, zero-order hold as on the real-time target):
 
 1. sensors: joint angles and velocity estimates from the encoders, cable tensions from
    the force sensors (:class:`~.hardware.Sensors`);
-2. outer loop (3.16 as printed, u = dF): dF_ref = J_l^-T (g(q) - tau_pulley(q))
-   + K_P (q_d - q) - K_D J_l^T qdot, K_P [N/rad], K_D [N s/m] (B.13's units are not
+2. outer loop (eq. (3.16) as printed, u = dF,
+   :func:`~cdhr_design.synthesis.outer.pd_gravity_force`): dF_ref = J_l^-T (g(q) -
+   tau_pulley(q)) + K_P (q_d - q) - K_D J_l^T qdot, K_P [N/rad], K_D [N s/m] (B.13's units are not
    given; this is the reading in which 3.16 is dimensionally consistent, and the
    joint-space reading tau = g + K_P e - K_D qdot [N m/rad] with B.13's numbers makes the
    cascade unstable on the two-link rig: the outer loop at ~16 rad/s against an inner
@@ -16,7 +17,7 @@ Every sample (200 Hz, zero-order hold as on the real-time target):
 3. inner loops: e = dF_ref - dF_measured through each joint's discrete H-infinity
    controller, u in per mille of the rated torque k_m i_n (the EPOS4 torque unit);
 4. feed-forward (section 3.3: "friction and the disturbance induced by the joint velocity
-   are compensated in feed-forward"): the screw-nut friction 2.22 at the reference motor
+   are compensated in feed-forward"): the screw-nut friction eq. (2.22) at the reference motor
    speed omega_r = (J_l qdot_d) / N_t with the measured tensions (smoothed sign, width
    ``friction_band``), and the viscous torque c_m omega_r that makes the nut follow the
    joint (the d_a disturbance of Fig. 3.5);
@@ -32,7 +33,8 @@ import numpy as np
 from ..models.friction import screw_nut_torque
 from ..models.robots import chain_of
 from ..models.routing import jacobian_for
-from .design import CascadeDesign, joint_numbers
+from ..synthesis.outer import pd_gravity_force
+from .design import CascadeDesign, ValidationError, joint_numbers
 from .hardware import HardwareModel, Sensors
 
 
@@ -102,7 +104,9 @@ class CascadeController:
         return grav
 
     def force_reference_expr(self, q, qdot, q_d):
-        """Cable force references dF_ref [N] of the outer law (3.16), CasADi.
+        """Cable force references dF_ref [N] of the outer law, eq. (3.16), CasADi
+        (:func:`~cdhr_design.synthesis.outer.pd_gravity_force` in the design's reading,
+        with the gravity torque less what the pulley pairs supply).
 
         ``outer_reading="cable"`` (default): 3.16 as printed, u = dF,
         dF_ref = J_l^-T (g(q) - tau_pulley(q)) + K_P (q_d - q) - K_D J_l^T qdot with K_P
@@ -110,12 +114,8 @@ class CascadeController:
         - K_D qdot in joint space [N m/rad, N m s/rad], dF_ref = J_l^-T tau.
         """
         d = self.design
-        jl = self.jl(q)
-        kp, kd = ca.DM(d.outer.K_P), ca.DM(d.outer.K_D)
-        grav = self._gravity(q)
-        if d.outer_reading == "joint":
-            return ca.solve(jl.T, grav + kp @ (q_d - q) - kd @ qdot)
-        return ca.solve(jl.T, grav) + kp @ (q_d - q) - kd @ (jl.T @ qdot)
+        return pd_gravity_force(d.outer, q, qdot, q_d, self._gravity(q), self.jl(q),
+                                reading=d.outer_reading)
 
     def feedforward_expr(self, q, qdot_d, F1, F2):
         """Motor torque feed-forward [N m] (friction and viscous terms), CasADi."""
@@ -196,8 +196,9 @@ class CascadeController:
             rhs[o] = commands[i]
             sol = np.linalg.lstsq(m, rhs, rcond=None)[0]
             if not np.allclose(m @ sol, rhs, rtol=1e-8, atol=1e-10 * max(1.0, abs(commands[i]))):
-                raise ValueError(f"inner controller of joint {c.joint} ({c.source}) has no "
-                                 f"steady state giving the command {commands[i]:.4g}")
+                raise ValidationError(f"inner controller of joint {c.joint} ({c.source}) has "
+                                      f"no steady state giving the command "
+                                      f"{commands[i]:.4g}")
             self._z0[k0:k0 + o] = sol[:o]
             errors[i] = sol[o]
             k0 += o

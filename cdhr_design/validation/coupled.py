@@ -18,7 +18,7 @@ equilibrium of the pose (the plant the validator integrates: torque-mode drivers
 with the structural damping tau_d, pulleys; drive sliding without friction, sensors without
 rounding or noise, no limits -- the assumptions of :mod:`.stability`); E, E_p, F, F_p are
 the Jacobians of the validator's own control-law expressions
-(:class:`~.cascade.CascadeController`), so the outer law (3.16), its gravity term and
+(:class:`~.cascade.CascadeController`), so the outer law eq. (3.16), its gravity term and
 the sensor calibration enter exactly as the validator runs them.
 
 The closed-loop matrix of :meth:`CoupledModel.closed_loop` has the same eigenvalues as
@@ -36,7 +36,7 @@ from scipy.linalg import expm
 
 from ..models import robots
 from ..params.schema import Robot
-from .design import CascadeDesign, InnerController, joint_numbers
+from .design import CascadeDesign, InnerController, ValidationError, joint_numbers
 from .stability import LINEARISED_HARDWARE
 
 __all__ = ["CoupledModel", "CoupledModels", "coupled_models", "interaction_bound", "law_key"]
@@ -108,7 +108,7 @@ class CoupledModel:
         command [per mille] at this model's sample time).  State [x; qm_{k-1}; xi]."""
         mats = [_abcd(c) for c in inner]
         if len(mats) != self.n:
-            raise ValueError(f"{len(mats)} inner controllers for {self.n} joints")
+            raise ValidationError(f"{len(mats)} inner controllers for {self.n} joints")
         phi, gamma, h = self.open_loop()
         ns = phi.shape[0]
         orders = [a.shape[0] for a, _, _, _ in mats]
@@ -231,12 +231,12 @@ def coupled_models(design: CascadeDesign, poses, *, plants: tuple[Robot, ...] | 
     CoupledModels
         len(plants) x len(cable_damping_times) x K models, in that nesting order.
     """
-    from .validate import rest_state
+    from .validator import rest_state
 
     poses = np.atleast_2d(np.asarray(poses, float))
     n = design.robot.n_joints
     if poses.shape[1] != n:
-        raise ValueError(f"poses have {poses.shape[1]} angles, the robot {n} joints")
+        raise ValidationError(f"poses have {poses.shape[1]} angles, the robot {n} joints")
     plants = (design.robot,) if plants is None else tuple(plants)
     if cable_damping_times is None:
         cable_damping_times = tuple(sorted(set(design.robot.cable_material.damping_interval)))
@@ -248,7 +248,8 @@ def coupled_models(design: CascadeDesign, poses, *, plants: tuple[Robot, ...] | 
     pulleys = design.pulley_tables() or None
     for plant in plants:
         if plant.n_joints != n:
-            raise ValueError(f"plant {plant.name} has {plant.n_joints} joints, the design {n}")
+            raise ValidationError(f"plant {plant.name} has {plant.n_joints} joints, the "
+                                  f"design {n}")
         for tau_d in cable_damping_times:
             system = robots.build(plant, robots.ModelOptions(
                 actuator="torque_mode", friction=False, cable_damping_time=float(tau_d),

@@ -26,8 +26,9 @@ import numpy as np
 from ..models import robots
 from ..models.system import EquilibriumError
 from ..params import Robot
+from ..results import Result, Status
 from ..simulation.modes import modal_analysis
-from .validate import rest_state
+from .validator import rest_state
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,16 +56,23 @@ class ModelModes:
 
 
 @dataclass(frozen=True, eq=False)
-class CableModeDamping:
+class CableModeDamping(Result):
     """The cable-link modes of ``robot`` at pose ``q`` under each damping model, and the
     Bouc-Wen element's equivalent damping at strain amplitudes when the material has
-    one."""
+    one.  A table with no requirement: ``status`` is ``SOLVED`` when the robot was
+    linearised, ``SOLVER_ERROR`` when its static equilibrium was not found (``note``
+    says why, ``models`` is empty)."""
 
     robot: str
     q: np.ndarray
     models: tuple[ModelModes, ...]
     hysteresis: tuple[dict, ...] = ()
     note: str = ""
+
+    @property
+    def status(self) -> Status:
+        """``SOLVED`` (linearised) or ``SOLVER_ERROR`` (no static equilibrium)."""
+        return Status.SOLVED if self.models else Status.SOLVER_ERROR
 
     def table(self) -> str:
         """Per model: least damping ratio and its mode, and the lowest three modes."""
@@ -87,12 +95,20 @@ class CableModeDamping:
 
     def to_dict(self) -> dict:
         """JSON-ready summary (SI)."""
-        return {"robot": self.robot, "q_rad": self.q.tolist(), "note": self.note,
+        return {"status": self.status.value, "robot": self.robot, "q_rad": self.q.tolist(),
+                "note": self.note,
                 "models": [{"model": m.model, "tau_d_s": m.tau_d,
                             "least_damping": m.least[0], "least_damping_at_hz": m.least[1],
                             "frequencies_hz": m.frequencies_hz.tolist(),
                             "damping": m.damping.tolist()} for m in self.models],
                 "hysteresis": list(self.hysteresis)}
+
+    def plot(self, path=None, **kw):
+        """Damping ratio against frequency of the cable-link modes, one series per damping
+        model (:func:`~cdhr_design.plotting.stability.plot_cable_mode_damping`)."""
+        from ..plotting.stability import plot_cable_mode_damping
+
+        return plot_cable_mode_damping(self, path, **kw)
 
 
 def cable_mode_damping(robot: Robot, q, *, amplitudes=(1e-5, 1e-4)) -> CableModeDamping:

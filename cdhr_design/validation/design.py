@@ -15,8 +15,13 @@ from pathlib import Path
 import control
 import numpy as np
 
+from ..errors import InputError
 from ..params import ParameterError, Robot, load_robot
-from ..synthesis.outer import PDGravity
+from ..synthesis.outer import READINGS, PDGravity
+
+
+class ValidationError(InputError):
+    """A design, trajectory or option that cannot be validated (one line, names it)."""
 
 
 def joint_numbers(robot: Robot) -> list[int]:
@@ -53,8 +58,8 @@ class InnerController:
                         ) -> InnerController:
         """From a discrete python-control system (``sys_.dt`` > 0)."""
         if not sys_.dt:
-            raise ValueError(f"inner controller of joint {joint}: expected a discrete "
-                             "system (dt > 0), got a continuous one")
+            raise ValidationError(f"inner controller of joint {joint}: expected a discrete "
+                                  "system (dt > 0), got a continuous one")
         return cls(joint, *(np.atleast_2d(np.asarray(m, float)) for m in
                             (sys_.A, sys_.B, sys_.C, sys_.D)), float(sys_.dt), source)
 
@@ -77,16 +82,16 @@ class CascadeDesign:
     ----------
     robot : parameter set
     inner : one :class:`InnerController` per joint, in joint order
-    outer : PD + gravity gains: K_P [N/rad], K_D [N s/m] in the printed reading of 3.16
+    outer : PD + gravity gains: K_P [N/rad], K_D [N s/m] in the printed reading of eq. (3.16)
         (``outer_reading="cable"``) or [N m/rad], [N m s/rad] (``"joint"``)
-    gravity_compensation : include g(q) in the outer law (3.16)
-    friction_feedforward : add the screw-nut friction (2.22) at the reference speed
+    gravity_compensation : include g(q) in the outer law eq. (3.16)
+    friction_feedforward : add the screw-nut friction eq. (2.22) at the reference speed
     velocity_feedforward : add c_m omega for the actuator speed following the joints
     pulleys : optional joint number -> (theta [rad], torque [N m]) table of the verified
         net torque of a gravity-compensating pulley pair on that joint (in the model as a
         passive component, and subtracted from the outer loop's gravity term)
     rate : controller rate [Hz]
-    outer_reading : ``"cable"`` (3.16 as printed, u = dF) or ``"joint"``
+    outer_reading : ``"cable"`` (eq. (3.16) as printed, u = dF) or ``"joint"``
     """
 
     robot: Robot
@@ -101,34 +106,34 @@ class CascadeDesign:
 
     def __post_init__(self):
         n = self.robot.n_joints
-        if self.outer_reading not in ("cable", "joint"):
-            raise ValueError(f"outer_reading must be 'cable' or 'joint', got "
-                             f"{self.outer_reading!r}")
+        if self.outer_reading not in READINGS:
+            raise ValidationError(f"outer_reading must be 'cable' or 'joint', got "
+                                  f"{self.outer_reading!r}")
         joints = [c.joint for c in self.inner]
         expected = joint_numbers(self.robot)
         if sorted(joints) != expected:
-            raise ValueError(f"design for {self.robot.name}: inner controllers for joints "
-                             f"{joints}, expected one for each of {expected}")
+            raise ValidationError(f"design for {self.robot.name}: inner controllers for "
+                                  f"joints {joints}, expected one for each of {expected}")
         for c in self.inner:
             if abs(c.dt * self.rate - 1.0) > 1e-9:
-                raise ValueError(f"inner controller of joint {c.joint} ({c.source}): sample "
-                                 f"time {c.dt:g} s does not match the {self.rate:g} Hz "
-                                 "controller rate")
+                raise ValidationError(f"inner controller of joint {c.joint} ({c.source}): "
+                                      f"sample time {c.dt:g} s does not match the "
+                                      f"{self.rate:g} Hz controller rate")
         if self.outer.K_P.shape != (n, n):
-            raise ValueError(f"outer gains are {self.outer.K_P.shape[0]}x"
-                             f"{self.outer.K_P.shape[0]}, the robot has {n} joints")
+            raise ValidationError(f"outer gains are {self.outer.K_P.shape[0]}x"
+                                  f"{self.outer.K_P.shape[0]}, the robot has {n} joints")
         object.__setattr__(self, "inner", tuple(sorted(self.inner, key=lambda c: c.joint)))
         bad = [j for j in self.pulleys if j not in expected]
         if bad:
-            raise ValueError(f"pulleys for joints {bad}: not joints of {self.robot.name} "
-                             f"({expected})")
+            raise ValidationError(f"pulleys for joints {bad}: not joints of "
+                                  f"{self.robot.name} ({expected})")
         tables = {}
         for j, (theta, torque) in self.pulleys.items():
             theta, torque = np.asarray(theta, float), np.asarray(torque, float)
             if theta.ndim != 1 or theta.shape != torque.shape or theta.size < 4 or \
                     np.any(np.diff(theta) <= 0):
-                raise ValueError(f"pulley table of joint {j}: expected increasing angles and "
-                                 "torques of the same length (>= 4)")
+                raise ValidationError(f"pulley table of joint {j}: expected increasing angles "
+                                      "and torques of the same length (>= 4)")
             tables[j] = (theta, torque)
         object.__setattr__(self, "pulleys", tables)
 
@@ -274,7 +279,7 @@ def load_outer_gains(path, robot: Robot) -> tuple[PDGravity, str] | None:
     if kp.shape != (n, n) or kd.shape != (n, n):
         raise ParameterError(f"{p}: outer K_P {kp.shape}, K_D {kd.shape}; {robot.name} needs "
                              f"{n} x {n}")
-    if reading not in ("cable", "joint"):
+    if reading not in READINGS:
         raise ParameterError(f"{p}: outer.reading must be 'cable' or 'joint', got "
                              f"{reading!r}")
     try:

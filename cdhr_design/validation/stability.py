@@ -20,7 +20,7 @@ velocity is still the encoders' backward difference) and without limits (the ana
 about small motions), and the drive **sliding without friction**: at rest the Karnopp
 friction sticks and locks the motors (then nothing can oscillate), in motion the Coulomb
 torque is constant for a direction of motion and drops out of the linearisation; its
-dependence on the cable tensions (2.22) is left out.  So the modes are those of the robot
+dependence on the cable tensions eq. (2.22) is left out.  So the modes are those of the robot
 while it moves -- what a slow path sees pose by pose.
 """
 
@@ -33,18 +33,20 @@ import numpy as np
 
 from ..models import robots
 from ..params.schema import Robot
+from ..results import Result, Status
 from .cascade import CascadeController
-from .design import CascadeDesign, joint_numbers
+from .design import CascadeDesign, ValidationError, joint_numbers
 from .hardware import HardwareModel
-from .validate import damping_time_of, rest_state
+from .validator import damping_time_of, rest_state
 
 #: the sensors of the validator without rounding, noise, range or actuator limits
 LINEARISED_HARDWARE = HardwareModel(current_limit=False, voltage_limit=False,
                                     force_noise_N=0.0, force_adc=False, force_range=False,
                                     encoder_bits=18, encoder_rounding=False)
 
-__all__ = ["ClosedLoopMode", "ClosedLoopModes", "GainMargin", "Linearisation",
-           "closed_loop_modes", "inner_gain_margin", "modes_along"]
+__all__ = ["LINEARISED_HARDWARE", "ClosedLoopMode", "ClosedLoopModes", "GainMargin",
+           "Linearisation", "closed_loop_modes", "inner_gain_margin", "modes_along",
+           "stable_interval"]
 
 
 @dataclass(frozen=True)
@@ -73,10 +75,18 @@ class ClosedLoopMode:
         return (f"{self.frequency_hz:.2f} Hz, damping {self.damping:+.3f}, |lambda| "
                 f"{self.magnitude:.4f} ({self.growth_rate:+.3g} 1/s); joints: {share}")
 
+    def to_dict(self) -> dict:
+        """JSON-ready (|lambda| [-], frequency [Hz], damping [-], growth rate [1/s],
+        joint shares [-])."""
+        return {"magnitude": self.magnitude, "frequency_hz": self.frequency_hz,
+                "damping": self.damping, "growth_rate_per_s": self.growth_rate,
+                "joints": {n: w for n, w in self.joints}}
+
 
 @dataclass(frozen=True, eq=False)
-class ClosedLoopModes:
-    """The closed loop linearised at one pose.
+class ClosedLoopModes(Result):
+    """The closed loop linearised at one pose (``passed``: every eigenvalue inside the
+    unit circle).
 
     Attributes
     ----------
@@ -106,12 +116,33 @@ class ClosedLoopModes:
         """All eigenvalues inside the unit circle."""
         return self.spectral_radius < 1.0
 
+    @property
+    def status(self) -> Status:
+        """``PASSED`` when the closed loop is stable, else ``FAILED``."""
+        return Status.PASSED if self.stable else Status.FAILED
+
     def table(self) -> str:
         """The least stable modes, one per line."""
         head = (f"closed loop at q = [{', '.join(f'{v:.3f}' for v in self.q)}] rad: "
                 f"spectral radius {self.spectral_radius:.6f}, least stable growth rate "
                 f"{self.growth_rate:+.3g} 1/s -> {'stable' if self.stable else 'UNSTABLE'}")
         return "\n".join([head] + [f"  {m.describe()}" for m in self.modes])
+
+    def to_dict(self) -> dict:
+        """Pose [rad], spectral radius [-], growth rate [1/s], sample time [s], fixed-point
+        residual and the least stable modes (no full eigenvalue list)."""
+        return {"status": self.status.value, "stable": self.stable,
+                "q_rad": [float(v) for v in self.q],
+                "spectral_radius": self.spectral_radius,
+                "growth_rate_per_s": self.growth_rate, "sample_time_s": self.sample_time,
+                "residual": self.residual, "modes": [m.to_dict() for m in self.modes]}
+
+    def plot(self, path=None, **kw):
+        """The eigenvalues in the z-plane with the unit circle, the least stable modes
+        marked (:func:`~cdhr_design.plotting.stability.plot_modes`)."""
+        from ..plotting.stability import plot_modes
+
+        return plot_modes(self, path, **kw)
 
 
 class Linearisation:
@@ -121,13 +152,13 @@ class Linearisation:
 
     def __init__(self, design: CascadeDesign, plant: Robot | None, substeps: int,
                  cable_damping_time: float | None = None, system=None):
-        from ..simulation.sampled import _period
+        from ..simulation.sampled import period_function
 
         self.design = design
         self.plant = design.robot if plant is None else plant
         if self.plant.n_joints != design.robot.n_joints:
-            raise ValueError(f"plant {self.plant.name} has {self.plant.n_joints} joints, "
-                             f"the design {design.robot.n_joints}")
+            raise ValidationError(f"plant {self.plant.name} has {self.plant.n_joints} "
+                                  f"joints, the design {design.robot.n_joints}")
         #: the structural cable damping of the plant [s]
         self.cable_damping_time = damping_time_of(self.plant, cable_damping_time)
         cable_damping_time = self.cable_damping_time
@@ -141,8 +172,8 @@ class Linearisation:
         self.system = system
         self.ctrl = CascadeController(design, LINEARISED_HARDWARE)
         self.dt = 1.0 / design.rate
-        period = _period(self.system, self.ctrl.function, self.ctrl.measurements, self.dt,
-                         substeps)
+        period = period_function(self.system, self.ctrl.function, self.ctrl.measurements,
+                                 self.dt, substeps)
         ns = self.system.nx + self.ctrl.nz
         s = ca.MX.sym("s", ns)
         rw = ca.MX.sym("rw", period.size1_in(1))
@@ -161,7 +192,7 @@ class Linearisation:
         q = np.asarray(q, float).reshape(-1)
         n = self.plant.n_joints
         if q.size != n:
-            raise ValueError(f"pose has {q.size} angles, the robot {n} joints")
+            raise ValidationError(f"pose has {q.size} angles, the robot {n} joints")
         x0, tau0 = rest_state(self.system, self.plant, q)
         ctrl = self.ctrl
         ctrl.hold(tau0 / ctrl.scale)
@@ -259,9 +290,10 @@ UNIT_CIRCLE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
-class GainMargin:
+class GainMargin(Result):
     """The range of a uniform scale k of all inner controllers' outputs (C, D -> k C, k D)
-    over which the coupled arm is stable.
+    over which the coupled arm is stable (``passed``: stable as designed, k = 1, at every
+    pose).
 
     Attributes
     ----------
@@ -305,6 +337,23 @@ class GainMargin:
         from ..plotting.stability import plot_gain_margin
 
         return plot_gain_margin(self, path, **kw)
+
+    @property
+    def status(self) -> Status:
+        """``PASSED`` when k = 1 is stable at every pose, else ``FAILED``."""
+        return Status.PASSED if self.stable_as_designed else Status.FAILED
+
+    def table(self) -> str:
+        """:meth:`describe`, then per pose its stable scales (and least damping)."""
+        rows = [self.describe(),
+                f"  {'pose':>4s} {'t [s]':>8s} {'stable scales [-]':>19s} "
+                f"{'least damping':>13s}"]
+        for k in range(len(self.poses)):
+            t = "-" if self.times is None else f"{self.times[k]:.3g}"
+            z = "-" if self.damping is None else f"{self.damping[k]:+.4f}"
+            rows.append(f"  {k + 1:4d} {t:>8s} {self.lower[k]:9.3g}-{self.upper[k]:<9.3g} "
+                        f"{z:>13s}")
+        return "\n".join(rows)
 
     @property
     def interval(self) -> tuple[float, float]:
@@ -364,8 +413,8 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
     for k_pose, q in enumerate(poses):
         phi1 = one.jacobian(q)
         damping[k_pose] = least_damping(phi1, one.dt)
-        lower[k_pose], upper[k_pose] = _stable_interval(phi1, two.jacobian(q) - phi1,
-                                                        scale_max)
+        lower[k_pose], upper[k_pose] = stable_interval(phi1, two.jacobian(q) - phi1,
+                                                       scale_max)
         if progress is not None:
             progress(k_pose + 1, len(poses))
     return GainMargin(poses=poses, lower=lower, upper=upper, scale_max=float(scale_max),
@@ -373,11 +422,20 @@ def inner_gain_margin(design: CascadeDesign, poses, *, plant: Robot | None = Non
                       damping=damping)
 
 
-def _stable_interval(phi1: np.ndarray, slope: np.ndarray, scale_max: float,
-                     points: int = 160) -> tuple[float, float]:
-    """The interval of k nearest to 1 in which phi1 + (k - 1) slope has no eigenvalue
-    outside the unit circle: ``points`` values of k in (0, ``scale_max``], the ends
-    refined by bisection to 1e-4 relative; (NaN, NaN) if none is stable."""
+def stable_interval(phi1: np.ndarray, slope: np.ndarray, scale_max: float,
+                    points: int = 160) -> tuple[float, float]:
+    """The interval of the gain scale k [-] nearest to 1 in which the discrete closed-loop
+    matrix phi1 + (k - 1) slope has no eigenvalue outside the unit circle (beyond
+    :data:`UNIT_CIRCLE_TOLERANCE`): ``points`` values of k in (0, ``scale_max``], the
+    ends refined by bisection to 1e-4 relative; (NaN, NaN) if none is stable.
+
+    Parameters
+    ----------
+    phi1 : (m, m) closed-loop matrix at k = 1 [-]
+    slope : (m, m) its change per unit of k (Phi(2) - Phi(1): the matrix is affine in k)
+    scale_max : largest k searched [-]
+    points : grid values of k
+    """
     grid = np.linspace(0.0, scale_max, int(points) + 1)[1:]
 
     def stable(k):

@@ -64,7 +64,7 @@ def test_exit_codes_follow_the_family_and_other_errors_keep_their_traceback(monk
     assert cli.exit_code(ParameterError("x")) == 2
     assert cli.exit_code(PulleySpecError("x")) == 2
     assert cli.exit_code(LogError("x")) == 2                 # a bad log is bad input
-    assert cli.exit_code(AssemblyError("x")) == 3
+    assert cli.exit_code(AssemblyError("x")) == 4
     err = PulleyInfeasibleError("x", ("torque_tolerance",), "infeasible")
     assert cli.exit_code(err) == 1 and err.status == "infeasible"
     assert err.requirement == "torque_tolerance"
@@ -77,7 +77,7 @@ def test_exit_codes_follow_the_family_and_other_errors_keep_their_traceback(monk
     def fails_with(exc):
         def cmd(args):
             raise exc
-        monkeypatch.setattr(cli, "_cmd_params", cmd)
+        monkeypatch.setattr(cli.basic, "cmd_params", cmd)
 
     fails_with(SynthesisError("the plant is not stabilisable"))
     assert cli.main(["params", "list"]) == 1

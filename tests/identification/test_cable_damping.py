@@ -23,7 +23,7 @@ from cdhr_design.identification.fit import IdentificationError
 from cdhr_design.identification.logs import Log
 from cdhr_design.params import load
 from cdhr_design.validation.arm import damping_range_of
-from cdhr_design.validation.validate import damping_time_of
+from cdhr_design.validation.validator import damping_time_of
 
 MAT = load("zylon_pbo")
 DAMPING = ("K1", "tau_d", "k_h", "beta")

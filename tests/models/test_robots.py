@@ -66,7 +66,7 @@ def test_power_balance_every_assembly(name, idx, seed):
     s = systems[idx % len(systems)]
     xs, us = random_states(s, 4, seed=seed)
     check = power_balance_check(s, xs, us)
-    assert check.max_relative_error <= 1e-9, (s.meta["options"], check.max_relative_error)
+    assert check.max_relative_error <= 1e-9, (s.robot_model.options, check.max_relative_error)
 
 
 def test_conservative_assembly_keeps_energy_in_free_motion():
@@ -232,7 +232,7 @@ def test_driver_voltage_limit_clips_and_keeps_the_power_balance():
     ref = simulate(free, 0.6, x0=x0, inputs=cmd, rate=1000.0, outputs=["actuator.voltage"])
     assert np.abs(ref.outputs["actuator.voltage"][:, 0]).max() > 1.5 * r.driver.voltage_max[0]
     xs, us = res.x[::25], res.u[::25]
-    assert power_balance_check(s, xs, us).passed(1e-9)
+    assert power_balance_check(s, xs, us, tol=1e-9).passed
 
 
 def test_pulley_pair_is_conservative_and_applies_its_torque():
@@ -247,6 +247,6 @@ def test_pulley_pair_is_conservative_and_applies_its_torque():
     x0 = robots.state_at(s, [0.3, 0.0])
     assert s.output("pulleys.torque", x0)[0] == pytest.approx(6.0 * np.cos(0.3), rel=1e-3)
     xs, us = random_states(s, 12, seed=3)
-    assert power_balance_check(s, xs, us).passed(1e-9)
+    assert power_balance_check(s, xs, us, tol=1e-9).passed
     with pytest.raises(ValueError, match="increasing angles"):
         pulley_component(2, {0: (theta[::-1], torque)})

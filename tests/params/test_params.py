@@ -102,3 +102,45 @@ def test_unit_suffix_alternatives_are_equivalent(tmp_path):
 def test_unknown_name_is_reported():
     with pytest.raises(ParameterError, match="not a built-in set"):
         params.load("no_such_robot")
+
+
+@pytest.mark.parametrize("edit, key, message", [
+    # finite as written, inf after the mA -> A conversion
+    (("ki_V_mAs = ", "ki_V_mAs = 1e306 #"), "ki_V_mAs", "expected a finite number"),
+    (("mass_kg = [2.16,", "mass_kg = [1e300,"), "mass_kg", "outside the range"),
+    (("mass_kg = [2.16,", "mass_kg = [1e-300,"), "mass_kg", "outside the range"),
+])
+def test_values_out_of_physical_range_after_conversion(tmp_path, edit, key, message):
+    text = _planar_text()
+    assert edit[0] in text
+    path = _write(tmp_path, text.replace(edit[0], edit[1], 1))
+    with pytest.raises(ParameterError) as err:
+        params.load(path)
+    msg = str(err.value)
+    assert str(path) in msg and key in msg and message in msg and "\n" not in msg
+
+
+def test_a_material_reference_to_the_file_itself_is_refused_not_followed(tmp_path):
+    path = tmp_path / "robot.toml"
+    text = _planar_text()
+    old = next(line for line in text.splitlines() if line.startswith("cable_material"))
+    path.write_text(text.replace(old, f'cable_material = "{path}"', 1))
+    with pytest.raises(ParameterError, match="names this robot file itself"):
+        params.load(path)
+    other = tmp_path / "other.toml"
+    other.write_text(text)
+    path.write_text(text.replace(old, f'cable_material = "{other}"', 1))
+    with pytest.raises(ParameterError, match="is not a cable material set"):
+        params.load(path)
+
+
+def test_absurd_nesting_is_refused_in_one_line(tmp_path):
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ParameterError) as err:
+        params.load(deep)
+    assert str(deep) in str(err.value) and "nested" in str(err.value)
+    tables = tmp_path / "tables.toml"
+    tables.write_text("[" + ".".join(f"t{k}" for k in range(20)) + "]\nx = 1\n")
+    with pytest.raises(ParameterError, match="nested more than 8 deep"):
+        params.load(tables)

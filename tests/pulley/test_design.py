@@ -197,7 +197,7 @@ def test_infeasible_program_names_the_family():
 
 
 def test_report_dict_layout(reports):
-    doc = json.loads(json.dumps(reports["generic"].to_dict(), allow_nan=False))
+    doc = json.loads(json.dumps(reports["generic"].to_dict(points=True), allow_nan=False))
     assert set(doc["designs"]) == set(METHODS)
     an = doc["designs"]["analytic"]
     assert an["feasible"] is False and an["max_abs_error_Nm"] is None
@@ -227,8 +227,9 @@ def test_json_document_is_small_and_keeps_the_profile(reports, tmp_path):
     here, against a machining tolerance of 10 um) plus the 0.1 um rounding."""
     rep = reports["pendulum"]
     path = tmp_path / "pendulum.json"
-    doc = rep.to_json(path)
-    assert json.loads(path.read_text()) == doc
+    text = rep.to_json(path)
+    doc = json.loads(text)
+    assert path.read_text() == text and doc == rep.to_dict()
     assert path.stat().st_size < 100_000
     assert "profile_m" not in json.dumps(doc) and "outline_m" not in json.dumps(doc)
     for m in METHODS:

@@ -7,7 +7,8 @@ import importlib
 
 import pytest
 
-MODULES = ["antagonistic", "convex", "design", "robot", "spec", "spring", "verify", "__init__"]
+MODULES = ["antagonistic", "convex", "design", "result", "robot", "spec", "spring", "verify",
+           "__init__"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -33,7 +35,7 @@ def test_design_for_last_joint():
     peak = float(np.max(np.abs(ver.desired)))
     assert rep["convex"].max_abs_error < 0.05 * peak          # 1.7 N m peak: 2.2 %
     assert rep["refined"].max_abs_error <= rep["convex"].max_abs_error
-    doc = rep.to_json()
+    doc = json.loads(rep.to_json())
     assert doc["robot"]["joint"] == 6 and doc["robot"]["robot"] == "planar6_ansaldo"
 
 

@@ -9,7 +9,15 @@ import pytest
 
 from cdhr_design.models import robots
 from cdhr_design.report.compute import rest_state
-from cdhr_design.simulation import METHODS, SimulationError, simulate
+from cdhr_design.results import Result, Status
+from cdhr_design.simulation import (
+    METHODS,
+    SimulationError,
+    SimulationInputError,
+    modal_analysis,
+    power_balance_check,
+    simulate,
+)
 from cdhr_design.simulation.energy import energy_audit
 
 
@@ -81,6 +89,12 @@ def test_energy_audit_closes(rig):
     audit = energy_audit(r)
     assert audit.supplied[-1] > 0.1            # joules really flow
     assert audit.relative_error < 1e-6
+    # the tolerance is the result's: the default 1e-5 passes, one below the residual fails
+    assert audit.passed and audit.status is Status.PASSED
+    strict = energy_audit(r, tol=0.5 * audit.relative_error)
+    assert not strict.passed and strict.status is Status.FAILED
+    assert strict.check.required == 0.5 * audit.relative_error
+    assert "energy audit (relative)" in strict.table() and "NO" in strict.table()
 
 
 def test_non_back_drivable_drive_holds_a_load():
@@ -101,12 +115,15 @@ def test_non_back_drivable_drive_holds_a_load():
 
 def test_bad_arguments_are_reported(rig):
     s, x0 = rig
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(SimulationInputError, match="method"):
         simulate(s, 0.1, x0=x0, method="euler")
-    with pytest.raises(ValueError, match="x0 has"):
+    with pytest.raises(SimulationInputError, match="x0 has"):
         simulate(s, 0.1, x0=np.zeros(3))
-    with pytest.raises(ValueError, match="inputs has"):
+    with pytest.raises(SimulationInputError, match="inputs has"):
         simulate(s, 0.1, x0=x0, inputs=[1.0])
+    with pytest.raises(SimulationInputError, match="t_final and rate must be positive"):
+        simulate(s, 0.0, x0=x0)
+    assert issubclass(SimulationInputError, ValueError)      # an input error (exit 2)
 
 
 def test_integrator_failure_is_a_simulation_error():
@@ -119,7 +136,7 @@ def test_integrator_failure_is_a_simulation_error():
 def test_result_plot_forwards_to_plotting(rig, tmp_path):
     s, x0 = rig
     r = simulate(s, 0.05, x0=x0, inputs=_step)
-    fig = r.plot(["chain.q", "cables.dF"], path=tmp_path / "f.png")
+    fig = r.plot(tmp_path / "f.png", outputs=["chain.q", "cables.dF"])
     assert len(fig.axes) == 2 and (tmp_path / "f.png").stat().st_size > 0
     with pytest.raises(KeyError, match="not recorded"):
         r.output("nope")
@@ -134,3 +151,31 @@ def test_equilibrium_failure_names_the_state():
     x0[s.state_index("chain.p[0]")] = 1.0
     with pytest.raises(EquilibriumError, match=r"largest in d/dt chain.q\[0\]"):
         s.equilibrium(x0, None, free=["chain.q[0]"])
+
+
+def test_results_speak_the_protocol(rig, tmp_path):
+    """SimulationResult, PowerBalanceCheck and ModalAnalysis: status, passed, table(),
+    to_dict(), to_json(path) -> str (the same text as the file)."""
+    import json
+
+    s, x0 = rig
+    r = simulate(s, 0.05, x0=x0, inputs=_step, outputs=["chain.q"])
+    assert isinstance(r, Result) and r.status is Status.SOLVED and r.passed
+    assert "simulation of" in r.table() and "cvodes" in r.table()
+    text = r.to_json(tmp_path / "run.json")
+    doc = json.loads(text)
+    assert (tmp_path / "run.json").read_text() == text
+    assert doc["status"] == "solved" and doc["rate_Hz"] == 200.0
+    assert len(doc["t_s"]) == len(r.t) and np.allclose(doc["outputs"]["chain.q"],
+                                                       r.outputs["chain.q"])
+    xs, us = r.x[::5], r.u[::5]
+    pb = power_balance_check(s, xs, us)
+    assert pb.passed and pb.tolerance == 1e-9 and pb.status is Status.PASSED
+    assert json.loads(pb.to_json())["passed"] is True
+    failing = power_balance_check(s, xs, us, tol=-1.0)     # a tolerance nothing meets
+    assert not failing.passed and failing.to_dict()["status"] == "failed"
+    modes = modal_analysis(s, x0)
+    assert modes.status is Status.SOLVED and modes.passed
+    mdoc = json.loads(modes.to_json())
+    assert len(mdoc["modes"]) == len(modes.modes)
+    assert mdoc["modes"][0]["dominant_states"] == list(modes.modes[0].dominant_states)

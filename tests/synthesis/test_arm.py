@@ -69,7 +69,7 @@ def _toy_model():
 def test_eigenvalue_derivatives_match_finite_differences():
     """The SLSQP constraint Jacobian (eigenvector formula through the Tustin map) equals
     central differences of the constraint values within 1e-4 of its scale."""
-    from cdhr_design.synthesis.arm import _Problem
+    from cdhr_design.synthesis.arm import ArmProblem
     from cdhr_design.synthesis.requirements import Requirements
 
     s = control.tf("s")
@@ -77,7 +77,7 @@ def test_eigenvalue_derivatives_match_finite_differences():
     st = ModalController(2)
     theta0 = np.array([st.fit(k0, (300.0, 600.0, 1200.0)) for _ in range(2)])
     toy = _toy_model()
-    prob = _Problem(st, theta0, [toy], [None, None], Requirements(), 0.01, 1.5, toy.dt, 2001)
+    prob = ArmProblem(st, theta0, [toy], [None, None], Requirements(), 0.01, 1.5, toy.dt, 2001)
     x = 0.05 * np.random.default_rng(1).normal(size=theta0.size + 1)
     v, g = prob.coupled(x, True)
     scale = np.abs(g).max()
@@ -91,3 +91,24 @@ def test_eigenvalue_derivatives_match_finite_differences():
 def test_inputs_checked():
     with pytest.raises(ValueError, match="no coupled models"):
         optimise_arm([], [], [])
+
+
+def test_arm_design_speaks_the_result_protocol():
+    """A few iterations on the toy model: the outcome word and the machine-readable status
+    agree, and table / to_dict / to_json give the same design."""
+    import json
+
+    from cdhr_design.results import Status
+
+    s = control.tf("s")
+    k0 = control.ss(2.0 * (s + 1) / (s * (s + 30)))
+    plant = control.tf(50, [1, 5, 0.01])
+    res = optimise_arm([k0, k0], [plant, plant], [_toy_model()], max_iter=3, points=2001)
+    assert res.outcome in ("met", "relaxed", "not met")
+    assert res.status is (Status.PASSED if res.outcome == "met" else Status.FAILED)
+    assert res.passed == (res.outcome == "met") == res.status.ok
+    doc = json.loads(res.to_json())
+    assert doc["status"] == res.status.value and doc["outcome"] == res.outcome
+    assert len(doc["controllers"]) == 2 and doc["iterations"] == res.iterations
+    assert doc["margins"][0]["least_damping"] == pytest.approx(res.margins[0].damping)
+    assert res.outcome in res.table() and "model 0" in res.table()

@@ -17,16 +17,18 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+from cdhr_design.errors import InputError, SolverError
+from cdhr_design.results import Status
 from cdhr_design.synthesis.hinf import (
     METHODS,
     OPTIMAL,
     STATUSES,
     HinfResult,
     SynthesisError,
-    generalized_plant,
     hinf_lmi,
     hinf_riccati,
     hinf_syn,
+    partitioned_plant,
     riccati_assumptions,
 )
 
@@ -133,7 +135,7 @@ def _compleib(name: str):
     if not COMPLEIB.is_dir():
         pytest.skip(f"COMPleib data folder not found at {COMPLEIB} (shared/ beside the repo)")
     d = np.load(COMPLEIB / f"{name}.npz")
-    plant = generalized_plant(d["A"], d["B1"], d["B"], d["C1"], d["C"], d["D11"], d["D12"],
+    plant = partitioned_plant(d["A"], d["B1"], d["B"], d["C1"], d["C"], d["D11"], d["D12"],
                               d["D21"])
     ref = json.loads((COMPLEIB / "reference.json").read_text())[name]
     return plant, ref
@@ -153,7 +155,7 @@ def _regular_plant(seed: int):
     D11 = np.zeros((npz + nu, npw + ny))
     D12 = np.vstack([np.zeros((npz, nu)), np.eye(nu)])
     D21 = np.hstack([np.zeros((ny, npw)), np.eye(ny)])
-    return generalized_plant(A, B1, B2, C1, C2, D11, D12, D21), ny, nu
+    return partitioned_plant(A, B1, B2, C1, C2, D11, D12, D21), ny, nu
 
 
 def _mixed_sensitivity(kind: str = "lag"):
@@ -194,7 +196,7 @@ def _near_integrator_plant(pole: float, d12_rank_deficient: bool):
     else:  # control penalty, noise-free measurement (D21 = 0)
         C1, D12 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.array([[0.0], [1.0]])
         D21 = np.zeros((1, 2))
-    return generalized_plant(A, B1, B2, C1, C2, D11, D12, D21), 1, 1
+    return partitioned_plant(A, B1, B2, C1, C2, D11, D12, D21), 1, 1
 
 
 # ---------------------------------------------------------------------------------------
@@ -216,7 +218,7 @@ def test_compleib_reference_levels(name):
     assert g <= 1.01 * ref["gamma_lmi"]
     assert g >= ref["best_verified"] * (1 - 1e-6)
     assert res.gamma_lmi == pytest.approx(ref["gamma_lmi"], rel=2e-3)
-    assert res.status in STATUSES
+    assert res.solver_status in STATUSES and res.status.ok and res.passed
     # the Riccati path exactly where the Glover-Doyle assumptions hold (README: D21 = 0 in
     # AC2, REA1, DIS2), and the better verified level of the two kept
     regular = ref["rank_D21"] == ref["ny"] and ref["rank_D12"] == ref["nu"]
@@ -243,7 +245,8 @@ def test_riccati_path_matches_hinfsyn_on_regular_plants(seed):
     controller whose closed loop has a pole at +0.58.)"""
     plant, ny, nu = _regular_plant(seed)
     res = hinf_riccati(plant, ny, nu)
-    assert res.method == "riccati" and res.status == OPTIMAL and np.isnan(res.gamma_lmi)
+    assert res.method == "riccati" and res.solver_status == OPTIMAL
+    assert res.status is Status.SOLVED and np.isnan(res.gamma_lmi)
     g = _check_result(res, plant, ny, nu)
     gamma_opt = hinf_lmi(plant, ny, nu).gamma_lmi
     assert gamma_opt * (1 - 1e-4) <= g <= gamma_opt * (1 + 2e-3)
@@ -269,8 +272,10 @@ def test_hinf_syn_methods_and_bad_method():
     plant, ny, nu = _mixed_sensitivity()
     for method in METHODS:
         assert hinf_syn(plant, ny, nu, method=method).method == method
-    with pytest.raises(SynthesisError, match="method"):
+    with pytest.raises(InputError, match="method"):
         hinf_syn(plant, ny, nu, method="newton")
+    with pytest.raises(InputError, match="backoff"):     # refused before any path runs
+        hinf_syn(plant, ny, nu, backoff=0.5)
 
 
 @pytest.mark.parametrize("seed", [109, 112, 113])
@@ -315,15 +320,19 @@ def test_aircraft_plant_exact_integrator():
 
 def test_unstabilisable_plant_is_infeasible():
     # unstable mode x1 (pole +1) not reachable from u
-    plant = generalized_plant(np.diag([1.0, -1.0]), np.eye(2), [[0.0], [1.0]], np.eye(2),
+    plant = partitioned_plant(np.diag([1.0, -1.0]), np.eye(2), [[0.0], [1.0]], np.eye(2),
                               [[1.0, 1.0]], np.zeros((2, 2)), [[0.0], [1.0]], [[0.0, 1.0]])
     with pytest.raises(SynthesisError, match="infeasible") as info:
         hinf_lmi(plant, 1, 1)
     assert "not stabilisable" in str(info.value)
+    # a solver's verdict, not bad input: the solver branch of the family, with its status
+    assert isinstance(info.value, SolverError) and not isinstance(info.value, ValueError)
+    assert info.value.status == "infeasible"
+    assert info.value.requirement == "stabilising controller"
 
 
 def test_undetectable_plant_is_infeasible():
-    plant = generalized_plant(np.diag([1.0, -1.0]), np.eye(2), [[1.0], [1.0]], np.eye(2),
+    plant = partitioned_plant(np.diag([1.0, -1.0]), np.eye(2), [[1.0], [1.0]], np.eye(2),
                               [[0.0, 1.0]], np.zeros((2, 2)), [[0.0], [1.0]], [[0.0, 1.0]])
     with pytest.raises(SynthesisError, match="infeasible"):
         hinf_lmi(plant, 1, 1)
@@ -332,41 +341,51 @@ def test_undetectable_plant_is_infeasible():
 @pytest.mark.parametrize("nmeas, ncon", [(3, 1), (1, 2), (0, 1), (1, 0), (1.5, 1)])
 def test_wrong_channel_counts(nmeas, ncon):
     plant, _, _ = _mixed_sensitivity()  # 2 inputs, 3 outputs
-    with pytest.raises(SynthesisError):
+    with pytest.raises(InputError):
         hinf_lmi(plant, nmeas, ncon)
 
 
 def test_bad_arguments():
     plant, ny, nu = _mixed_sensitivity()
-    with pytest.raises(SynthesisError, match="backoff"):
+    with pytest.raises(InputError, match="backoff"):
         hinf_lmi(plant, ny, nu, backoff=1.0)
-    with pytest.raises(SynthesisError, match="bound"):
+    with pytest.raises(InputError, match="bound"):
         hinf_lmi(plant, ny, nu, bound=-1.0)
-    with pytest.raises(SynthesisError, match="continuous"):
+    with pytest.raises(InputError, match="continuous"):
         hinf_lmi(control.c2d(plant, 0.1), ny, nu)
+    with pytest.raises(InputError, match="solver"):
+        hinf_lmi(plant, ny, nu, solver="NO_SUCH_SOLVER")
+    with pytest.raises(InputError, match="rtol"):
+        hinf_riccati(plant, ny, nu, rtol=2.0)
 
 
-def test_generalized_plant_layout_and_checks():
+def test_partitioned_plant_layout_and_checks():
     A, B1, B2 = -np.eye(2), np.ones((2, 1)), np.array([[0.0], [1.0]])
     C1, C2 = np.ones((1, 2)), np.array([[1.0, 0.0]])
-    p = generalized_plant(A, B1, B2, C1, C2, [[0.5]], [[1.0]], [[0.1]])
+    p = partitioned_plant(A, B1, B2, C1, C2, [[0.5]], [[1.0]], [[0.1]])
     assert (p.ninputs, p.noutputs, p.nstates) == (2, 2, 2)
     np.testing.assert_array_equal(p.D, [[0.5, 1.0], [0.1, 0.0]])
     np.testing.assert_array_equal(p.B, np.hstack([B1, B2]))
-    with pytest.raises(SynthesisError, match="D12"):
-        generalized_plant(A, B1, B2, C1, C2, [[0.0]], [[1.0, 0.0]], [[0.0]])
-    with pytest.raises(SynthesisError, match="C2"):
-        generalized_plant(A, B1, B2, C1, np.ones((1, 3)), [[0.0]], [[1.0]], [[0.0]])
+    with pytest.raises(InputError, match="D12"):
+        partitioned_plant(A, B1, B2, C1, C2, [[0.0]], [[1.0, 0.0]], [[0.0]])
+    with pytest.raises(InputError, match="C2"):
+        partitioned_plant(A, B1, B2, C1, np.ones((1, 3)), [[0.0]], [[1.0]], [[0.0]])
 
 
-def test_to_json_round_trip():
+def test_to_json_round_trip(tmp_path):
     plant, ny, nu = _mixed_sensitivity("biproper")
     res = hinf_lmi(plant, ny, nu)
-    data = json.loads(json.dumps(res.to_json()))
+    text = res.to_json(tmp_path / "k.json")
+    assert (tmp_path / "k.json").read_text() == text
+    data = json.loads(text)
+    assert data == json.loads(json.dumps(res.to_dict()))
     assert set(data) == {"A", "B", "C", "D", "gamma_achieved", "gamma_lmi", "gamma_riccati",
-                         "method", "status", "detail", "stable", "time_s"}
+                         "method", "status", "solver_status", "detail", "stable", "time_s"}
     assert data["stable"] is True
-    assert data["method"] == "lmi" and data["status"] in STATUSES
+    assert data["method"] == "lmi" and data["solver_status"] in STATUSES
+    assert data["status"] == res.status.value and data["status"] in ("solved",
+                                                                     "solved_inaccurate")
+    assert "gamma achieved" in res.table() and "lmi path" in res.table()
     assert data["gamma_riccati"] is None  # the LMI path alone
     k = control.ss(np.array(data["A"]), np.array(data["B"]), np.array(data["C"]),
                    np.array(data["D"]))

@@ -81,12 +81,12 @@ def test_printed_weights_reach_the_riccati_optimum_and_table_3_1(joint):
     solver's version, and the reduced controller meets every Table 3.1 line on the real
     plant; the result says which path produced it."""
     from cdhr_design.synthesis.hinf import METHODS, STATUSES
-    from cdhr_design.synthesis.inner import generalised_plant
+    from cdhr_design.synthesis.inner import mixed_sensitivity_plant
 
     des = _paper_design(joint)
     syn = des.synthesis
-    assert syn.method in METHODS and syn.status in STATUSES
-    gen, _ = generalised_plant(des.nominal, des.weights, None, paper=True)
+    assert syn.method in METHODS and syn.solver_status in STATUSES and syn.passed
+    gen, _ = mixed_sensitivity_plant(des.nominal, des.weights, None, paper=True)
     ours = control.linfnorm(gen.lft(des.full))[0]
     assert ours == pytest.approx(syn.gamma_achieved, rel=1e-6)
     assert np.max(np.linalg.eigvals(gen.lft(des.full).A).real) < 0
@@ -99,8 +99,8 @@ def test_synthesised_loop_is_stable_on_the_real_plant(design):
     assert design.synthesis.stable
     assert design.verification_full.stable and design.verification_reduced.stable
     # the reported level is the closed-loop H-infinity norm, checked here by a sweep
-    from cdhr_design.synthesis.inner import generalised_plant
-    gen, _w3 = generalised_plant(design.nominal, design.weights, None, paper=True)
+    from cdhr_design.synthesis.inner import mixed_sensitivity_plant
+    gen, _w3 = mixed_sensitivity_plant(design.nominal, design.weights, None, paper=True)
     cl = _close(gen, design.full)
     w = np.logspace(-6, 6, 4000)
     resp = np.asarray(control.frequency_response(cl, w).complex)     # (nz, 1, nw)
@@ -151,9 +151,9 @@ def test_derived_design_is_near_the_riccati_optimum(derived):
     """The synthesised level is within 1 % of the Riccati optimum of the plant regularised
     by a disturbance delta = 1e-3 at the plant input (:func:`_riccati_reference`), evaluated
     on the unregularised generalised plant."""
-    from cdhr_design.synthesis.inner import generalised_plant
+    from cdhr_design.synthesis.inner import mixed_sensitivity_plant
 
-    gen, _ = generalised_plant(derived.nominal, derived.weights, derived.uncertainty)
+    gen, _ = mixed_sensitivity_plant(derived.nominal, derived.weights, derived.uncertainty)
     ours = control.linfnorm(_close(gen, derived.full))[0]
     assert ours == pytest.approx(derived.synthesis.gamma_achieved, rel=1e-3)
     assert ours == pytest.approx(_riccati_reference(gen), rel=0.01)
@@ -174,3 +174,41 @@ def test_restore_integrator_changes_only_the_low_frequencies():
                                rtol=0.01)
     same, note2 = restore_integrator(k, 1.0)
     assert "no integrator restored" in note2 and same.nstates == k.nstates
+
+
+def test_design_speaks_the_result_protocol(design, tmp_path):
+    """The design, its verifications and its synthesis answer passed / status / table /
+    to_dict / to_json alike; each Table 3.1 line is a '<=' Check (cli JSON keys kept)."""
+    import json
+
+    from cdhr_design.results import Check, Status
+
+    ver = design.verification_reduced
+    assert all(isinstance(c, Check) and c.sense == "<=" for c in ver.checks)
+    assert ver.status is (Status.PASSED if ver.passed else Status.FAILED)
+    assert design.status is (Status.PASSED if design.passed else Status.FAILED)
+    line = ver.to_dict()["t_r"]
+    assert {"required", "achieved", "unit", "pass"} <= set(line)
+    assert line["pass"] == ver.checks[3].passed and line["unit"] == "s"
+    doc = json.loads(design.to_json(tmp_path / "d.json"))
+    assert doc == json.loads((tmp_path / "d.json").read_text())
+    assert doc["verification"] == json.loads(json.dumps(ver.to_dict()))
+    assert doc["method"] == design.synthesis.method and doc["passed"] == design.passed
+    assert doc["status"] == design.status.value and doc["parameter_box"] is None
+    assert "reduced controller on the real plant" in design.table()
+    import matplotlib.pyplot as plt
+
+    figs = design.plot()
+    assert len(figs) == 2 and all(f.axes for f in figs)
+    for f in figs:
+        plt.close(f)
+    paths = design.plot(tmp_path)
+    assert [p.name for p in paths] == ["inner_J5_frequency.png", "inner_J5_step.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_unknown_weights_kind_is_bad_input():
+    from cdhr_design.errors import InputError
+
+    with pytest.raises(InputError, match="weights_kind"):
+        design_inner_loop("planar6_ansaldo", 5, weights_kind="printed")

@@ -62,3 +62,57 @@ def test_lyapunov_function_decreases_on_the_nonlinear_model():
     late = res.t[1:-1] > 0.05
     scale = np.abs(ref).max()
     np.testing.assert_allclose(dhd[late], ref[late], atol=1e-3 * scale)
+
+
+def _static_design(reading, gains):
+    from cdhr_design.validation.design import CascadeDesign, InnerController
+
+    inner = tuple(InnerController(j, np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)),
+                                  np.array([[1.0]]), 1 / 200.0) for j in (5, 6))
+    return CascadeDesign(robot=ROBOT, inner=inner, outer=gains, outer_reading=reading)
+
+
+@pytest.mark.parametrize("reading", ["cable", "joint"])
+def test_the_cascade_outer_law_is_the_one_eq_3_16(reading):
+    """The validator's cascade computes its force references with the one 3.16 of
+    synthesis.outer: at random states its CasADi expression, the numpy evaluation of
+    pd_gravity_force and the law written out here agree (non-diagonal gains, so a
+    transposed gain or Jacobian shows)."""
+    import casadi as ca
+
+    from cdhr_design.synthesis.outer import pd_gravity_force, pd_gravity_torque
+    from cdhr_design.validation.cascade import CascadeController
+
+    gains = PDGravity(np.array([[300.0, 40.0], [40.0, 200.0]]),
+                      np.array([[20.0, -3.0], [-3.0, 15.0]]))
+    ctrl = CascadeController(_static_design(reading, gains))
+    q, qd, q_d = (ca.SX.sym(n, 2) for n in ("q", "qd", "q_d"))
+    law = ca.Function("law", [q, qd, q_d], [ctrl.force_reference_expr(q, qd, q_d)])
+    chain, jl = chain_of(ROBOT), jacobian_for(ROBOT)
+    rng = np.random.default_rng(16)
+    for _ in range(20):
+        qv, qdv, qrv = rng.uniform(-1.5, 1.5, 2), rng.uniform(-2, 2, 2), rng.uniform(-1, 1, 2)
+        g = chain.gravity_torque(qv)
+        J = np.asarray(jl(qv), float)
+        cascade = np.asarray(law(qv, qdv, qrv), float).ravel()
+        numeric = pd_gravity_force(gains, qv, qdv, qrv, g, J, reading=reading)
+        if reading == "joint":
+            tau = g + gains.K_P @ (qrv - qv) - gains.K_D @ qdv
+            by_hand = np.linalg.solve(J.T, tau)
+            np.testing.assert_allclose(pd_gravity_torque(gains, qv, qdv, qrv, g), tau,
+                                       rtol=1e-12)
+            np.testing.assert_allclose(gains.torque(chain, qv, qdv, qrv), tau, rtol=1e-12)
+        else:
+            by_hand = (np.linalg.solve(J.T, g) + gains.K_P @ (qrv - qv)
+                       - gains.K_D @ (J.T @ qdv))
+        np.testing.assert_allclose(numeric, by_hand, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(cascade, by_hand, rtol=1e-10, atol=1e-9)
+
+
+def test_an_unknown_reading_is_refused():
+    from cdhr_design.errors import InputError
+    from cdhr_design.synthesis.outer import pd_gravity_force
+
+    with pytest.raises(InputError, match=r"reading of eq. \(3.16\)"):
+        pd_gravity_force(PDGravity.diagonal(1.0, 1.0, 2), np.zeros(2), np.zeros(2),
+                         np.zeros(2), np.zeros(2), np.eye(2), reading="task")

@@ -343,13 +343,34 @@ def test_to_csv_and_json(plan, tmp_path):
     data = np.array(rows[1:], dtype=float)
     assert np.allclose(data[:, head.index("q3_rad")], plan.q[:, 2], rtol=1e-8)
     assert [p.name for p in tmp_path.iterdir()] == ["plan.csv"]   # no temporary left
-    doc = json.loads(json.dumps(plan.to_json()))
+    doc = plan.to_dict()
+    assert json.loads(plan.to_json()) == json.loads(json.dumps(doc))
     assert doc["passed"] is True and doc["scenario"] == "manhole_inspection"
     assert {c["name"] for c in doc["checkpoints"]} == set("ABCDE")
     assert doc["tracking_error_max_m"] == pytest.approx(plan.tracking_max)
-    full = plan.to_json(samples=True)
+    assert [set(c) for c in doc["checks"]] == [{"name", "required", "achieved", "unit",
+                                                 "pass"}] * len(plan.checks())
+    full = json.loads(plan.to_json(tmp_path / "plan.json", samples=True))
     assert len(full["samples"]["t_s"]) == len(plan.t)
+    assert json.loads((tmp_path / "plan.json").read_text()) == full
     assert math.isfinite(doc["min_clearance_m"]["O1"])
+
+
+def test_checks_follow_the_result_protocol(plan):
+    """Each requirement is a results.Check whose verdict follows from sense and slack:
+    the checkpoints within the reach tolerance (<=), the clearances and the joint margin
+    non-negative (>=), the speed ratio at most 1 (<=)."""
+    from cdhr_design.results import Check, Status
+
+    checks = {c.name: c for c in plan.checks()}
+    assert all(isinstance(c, Check) for c in checks.values())
+    reach = checks["checkpoint A"]
+    assert reach.sense == "<=" and reach.required == pytest.approx(REACH_TOL)
+    assert reach.passed == (reach.achieved <= REACH_TOL)
+    assert checks["clearance O1"].sense == ">=" and checks["clearance O1"].required == 0.0
+    assert checks["joint speed / qd_max"].sense == "<="
+    assert plan.status is Status.PASSED and plan.passed
+    assert str(plan) == plan.table()
 
 
 def test_table_lists_checkpoints_and_clearances(plan):

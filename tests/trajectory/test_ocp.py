@@ -1,4 +1,5 @@
-"""Optimal control on the elastic robot (cdhr_design.trajectory.ocp).
+"""Optimal control on the elastic robot (cdhr_design.trajectory.ocp) and the Fig. 1.3
+comparison built on it (cdhr_design.analysis.elasticity).
 
 The problems are small: the two-link rig (joints 5 and 6 of the prototype, section 3.3)
 following a quintic joint move, 20 intervals. Every fact is checked against an
@@ -16,9 +17,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from cdhr_design.analysis.elasticity import elasticity_comparison
 from cdhr_design.models import robots
+from cdhr_design.results import Status
 from cdhr_design.trajectory import ocp
-from cdhr_design.trajectory.shooting import CachedIntervals, shooting_intervals
+from cdhr_design.trajectory.ocp.shooting import CachedIntervals, shooting_intervals
 
 ROBOT = "two_link_rig"
 N = 40
@@ -39,8 +42,19 @@ def quintic(q0=(-0.3, 0.4), q1=(0.1, 0.0), duration=32.0, samples=401, **constra
     ev = np.array([(chain.frame_poses(qk + eps * vk)[-1][:3, 3]
                     - chain.frame_poses(qk - eps * vk)[-1][:3, 3]) / (2 * eps)
                    for qk, vk in zip(q, qd, strict=True)])
-    return ocp.TrackingReference(name="quintic", robot=ROBOT, t=t, q=q, qd=qd, ee=ee,
-                                 ee_velocity=ev, **constraints)
+    return ocp.TrackingReference(name="quintic", robot=robots.load_robot(ROBOT), t=t, q=q,
+                                 qd=qd, ee=ee, ee_velocity=ev, **constraints)
+
+
+def point_segment_distance(a, b, c):
+    """Distance [m] of c from the segment a-b, by minimising over the segment parameter
+    with a golden-section search (independent of the package's closed form)."""
+    from scipy.optimize import minimize_scalar
+
+    a, b, c = (np.asarray(v, float) for v in (a, b, c))
+    best = minimize_scalar(lambda s: np.linalg.norm(a + s * (b - a) - c), bounds=(0.0, 1.0),
+                           method="bounded", options={"xatol": 1e-12})
+    return float(min(best.fun, np.linalg.norm(a - c), np.linalg.norm(b - c)))
 
 
 def link_points(chain, q):
@@ -70,7 +84,8 @@ def test_transcriptions_reach_the_same_optimum(solutions):
     within 1e-6 rad (measured 5e-8 rad, 2e-7 V)."""
     col, ms = solutions["collocation"], solutions["multiple-shooting"]
     for res in (col, ms):
-        assert res.status == "Solve_Succeeded"
+        assert res.solver_status == "Solve_Succeeded" and res.status is Status.SOLVED
+        assert res.passed
         assert res.iterations < 50
     assert ms.objective == pytest.approx(col.objective, rel=1e-6)
     assert np.max(np.abs(ms.u - col.u)) < 1e-3
@@ -89,7 +104,7 @@ def test_collocation_and_rk4_shooting_converge_to_the_same_optimum(reference):
     col = ocp.plan_optimal(reference, intervals=N, hold="linear")
     rk4 = ocp.plan_optimal(reference, intervals=N, hold="linear", method="multiple-shooting",
                            integrator="rk4", substeps=100)
-    assert rk4.status == "Solve_Succeeded"
+    assert rk4.solver_status == "Solve_Succeeded"
     assert rk4.objective == pytest.approx(col.objective, rel=0.05)
     assert np.max(np.abs(rk4.u - col.u)) < 0.5
     assert np.max(np.abs(joint_angles(rk4) - joint_angles(col))) < 1e-4
@@ -131,11 +146,11 @@ def test_constraints_hold_at_the_solution():
         p = link_points(chain, qk)
         segs = [(p[i], p[i + 1]) for i in range(len(p) - 1)
                 if np.linalg.norm(p[i + 1] - p[i]) > 1e-9]
-        clearance.append(min(ocp.segment_distance(a, b, centre) for a, b in segs)
+        clearance.append(min(point_segment_distance(a, b, centre) for a, b in segs)
                          - radius - safety)
         assert min(pk[2] for pk in p) >= -0.2 + 0.01 - 1e-7
     clearance = np.array(clearance)
-    planned = np.array([min(ocp.segment_distance(a, b, centre) for a, b in
+    planned = np.array([min(point_segment_distance(a, b, centre) for a, b in
                             zip(link_points(chain, qk)[1:-1], link_points(chain, qk)[2:],
                                 strict=True)) for qk in ref.joints_at(res.t)[0]])
     assert planned.min() - radius - safety < -5e-3     # the kinematic plan would hit it
@@ -155,13 +170,15 @@ def test_elastic_aware_plan_beats_the_rigid_plan_on_the_elastic_robot(reference)
     elastic-aware plan deviates several times less along the path and at the target:
     measured 7.1 and 5.4 times with the piecewise-linear voltage (3.5 and 5.6 with the
     held one); 76 and 64 times on the six-joint manhole task (see the study ch1)."""
-    cmp = ocp.elasticity_comparison(reference, intervals=N, hold="linear")
+    cmp = elasticity_comparison(reference, intervals=N, hold="linear")
     print(cmp.table())
     assert cmp.time_scale == pytest.approx(1.0)    # 32 s is slow enough for the drive
     assert cmp.factor_path > 4.0
     assert cmp.factor_target > 4.0
     assert cmp.rigid.rms_deviation > 4e-4          # the rigid plan sags by ~0.6 mm
     assert "factor" in cmp.table()
+    assert cmp.status is Status.PASSED and all(c.passed for c in cmp.checks())
+    assert json.loads(cmp.to_json())["factor_path"] == pytest.approx(cmp.factor_path)
 
 
 def test_unreachable_target_raises_naming_the_constraints(reference):
@@ -198,7 +215,8 @@ def test_progress_callback_and_exports(tmp_path, reference):
     assert len(seen) == res.iterations + 1
     assert seen[-1][2] < 1e-6
     data = json.loads(res.to_json(tmp_path / "plan.json"))
-    assert data["status"] == res.status and len(data["u_V"]) == 11
+    assert data["status"] == res.status == "solved" and len(data["u_V"]) == 11
+    assert data["solver_status"] == res.solver_status
     assert json.loads((tmp_path / "plan.json").read_text())["iterations"] == res.iterations
     text = res.to_csv(tmp_path / "plan.csv")
     rows = text.strip().splitlines()
@@ -226,7 +244,7 @@ def test_feedforward_reproduces_the_joint_plan(reference):
 
 def test_rigid_cable_option_and_invalid_arguments(reference):
     res = ocp.plan_optimal(reference, intervals=10, cable="rigid")
-    assert res.status == "Solve_Succeeded"
+    assert res.solver_status == "Solve_Succeeded"
     assert "actuator.p_m[0]" not in res.state_names
     with pytest.raises(ValueError, match="method"):
         ocp.plan_optimal(reference, method="pseudospectral")
@@ -253,7 +271,7 @@ def test_study_ch1_elasticity_fast(tmp_path, capsys):
     assert "factor rigid / elastic-aware" in capsys.readouterr().out
 
 
-# --- multiple shooting: the intervals evaluated once per point (trajectory.shooting) ---
+# --- multiple shooting: the intervals evaluated once per point (trajectory.ocp.shooting) ---
 
 N_SHOOT = 6
 
@@ -262,7 +280,7 @@ N_SHOOT = 6
 def shooting_setup():
     ref = quintic()
     system = ocp.ocp_model(ref.robot)
-    stage = ocp._Stage(system, ref, ocp.OcpWeights())
+    stage = ocp.Stage(system, ref, ocp.OcpWeights())
     rng = np.random.default_rng(3)
     x0, u0 = ocp.feedforward(system, ref.t[:3], ref.q[:3], ref.qd[:3])
     sx = np.maximum(np.abs(x0[0]), 1e-3)
@@ -332,7 +350,7 @@ def test_the_solution_does_not_depend_on_the_threads():
     ref = quintic()
     one = ocp.plan_optimal(ref, intervals=20, method="multiple-shooting", threads=1)
     two = ocp.plan_optimal(ref, intervals=20, method="multiple-shooting", threads=2)
-    assert one.status == two.status == "Solve_Succeeded"
+    assert one.solver_status == two.solver_status == "Solve_Succeeded"
     assert one.iterations == two.iterations
     assert two.objective == pytest.approx(one.objective, rel=1e-10)
     assert np.max(np.abs(two.u - one.u)) < 1e-8

@@ -172,7 +172,16 @@ def test_obstacle_and_plane_clearance():
 
 
 def test_docstring_examples():
-    assert doctest.testmod(scenario_module, optionflags=doctest.ELLIPSIS).failed == 0
+    """The examples of the package and of its modules (model: the path, io: loading)."""
+    import importlib
+
+    attempted = 0
+    for name in ("", ".model", ".io", ".checks"):
+        module = importlib.import_module(scenario_module.__name__ + name)
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0, name
+        attempted += result.attempted
+    assert attempted >= 3
 
 
 # ------------------------------------------------------------------ errors

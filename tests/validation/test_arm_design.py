@@ -135,7 +135,7 @@ def test_rig_meets_table_3_2_with_the_arm_design():
     rad accelerating against the experiment's 4.9e-3, 3.9e-4 at constant velocity against
     1.4e-3); B.13 as printed leaves 1.2e-2 rad (studies/ch3_cascade.py keeps that reading)."""
     from cdhr_design.validation.trajectory import JointTrajectory
-    from cdhr_design.validation.validate import validate
+    from cdhr_design.validation.validator import validate
 
     move = JointTrajectory.table_3_2(2)
     along = move.samples(move.hold + np.linspace(0.0, move.move_time, 6))[:, :2]

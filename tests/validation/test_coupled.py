@@ -49,6 +49,24 @@ def test_gain_margin_matches_period_map(design):
     np.testing.assert_allclose(ours.upper, ref.upper, rtol=1e-2)
 
 
+def test_coupled_verification_speaks_the_result_protocol(design, tmp_path):
+    """A verification's status follows its failing list; table, to_dict, to_json and the
+    figure report the same models."""
+    import json
+
+    from cdhr_design.validation.arm import coupled_verification
+
+    models = coupled_models(design, POSES[:2], cable_damping_times=(5e-4,))
+    check = coupled_verification(design, models, labels=("pose 1", "pose 2"))
+    assert check.passed == (not check.failing) and check.status.ok == check.passed
+    doc = json.loads(check.to_json())
+    assert [m["model"] for m in doc["models"]] == ["pose 1", "pose 2"]
+    assert doc["least_damping"] == pytest.approx(check.damping.min())
+    assert doc["status"] == check.status.value and "pose 2" in check.table()
+    check.plot(tmp_path / "coupled.png")
+    assert (tmp_path / "coupled.png").stat().st_size > 0
+
+
 def test_bad_input_named(design):
     with pytest.raises(ValueError, match="poses have 3 angles, the robot 2 joints"):
         coupled_models(design, np.zeros((1, 3)))

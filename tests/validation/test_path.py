@@ -11,7 +11,7 @@ from cdhr_design.trajectory.closed_loop import closed_loop_replay
 from cdhr_design.trajectory.ocp import TrackingReference
 from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.trajectory import JointTrajectory, PathTrajectory, TrajectoryError
-from cdhr_design.validation.validate import validate
+from cdhr_design.validation.validator import validate
 
 MOVE = JointTrajectory(np.zeros(2), np.array([0.1, -0.05]), 0.02, 0.01, hold=0.0, rest=0.01,
                        settle_window=0.005)

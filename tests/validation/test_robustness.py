@@ -18,9 +18,11 @@ import control
 import numpy as np
 import pytest
 
+import cdhr_design.validation.montecarlo as rb
+from cdhr_design.errors import InputError
 from cdhr_design.identification.fit import FitResult
 from cdhr_design.params import load_robot
-from cdhr_design.validation import robustness as rb
+from cdhr_design.results import Check, Status
 
 ROBOT = "planar6_ansaldo"
 
@@ -168,7 +170,7 @@ def test_executors_give_identical_results():
         dsk = rb.robustness(ROBOT, fn, n, seed, executor="dask",
                             scheduler=cluster.scheduler_address, limits=lim)
     assert ser.pass_rate == 1.0 and ser.n_failed == 0
-    out = json.loads(json.dumps(ser.to_json(), allow_nan=False))
+    out = json.loads(ser.to_json())
     assert out["parameters"]["cable_material.K1"][2] == ser.samples[2].params[
         "cable_material.K1"]
     assert f"worst sample overall: {ser.worst_sample}" in ser.table()
@@ -178,7 +180,8 @@ def test_executors_give_identical_results():
         assert other.metrics.keys() == ser.metrics.keys()
         for k in ser.metrics:
             np.testing.assert_array_equal(other.metrics[k], ser.metrics[k], err_msg=k)
-        np.testing.assert_array_equal(other.passed, ser.passed)
+        np.testing.assert_array_equal(other.sample_passed, ser.sample_passed)
+    assert ser.passed and ser.status is Status.PASSED and out["status"] == "passed"
 
 
 def test_failing_samples_are_recorded_not_fatal():
@@ -190,6 +193,8 @@ def test_failing_samples_are_recorded_not_fatal():
     samples = rb.draw_samples(ROBOT, 7, seed=0)
     res = rb.summarise(rb.run_sweep(flaky, samples, executor="serial"), limits={"x": 4.0})
     assert res.n_failed == 2 and [f.index for f in res.failures] == [1, 4]
+    assert all(isinstance(f, rb.SampleFailure) for f in res.failures)
+    assert not res.passed and res.status is Status.FAILED
     assert "RuntimeError: integrator failed at t = 1 s" in res.failures[0].error
     assert res.pass_rate == pytest.approx(4 / 7)        # 2, 3, 5, 6 passed
     np.testing.assert_array_equal(res.metrics["x"][[0, 2, 3, 5, 6]], [0, 2, 3, 5, 6])
@@ -210,8 +215,17 @@ def test_failing_samples_are_recorded_not_fatal():
         metrics = (Metric("e_q J5", 2e-3, 5e-3), Metric("e_q J6", 6e-3, 5e-3))
         passed = False
 
-    recs = rb.run_sweep(lambda s: [3.0, Report(), Validated()][s], [1, 0, 2],
+    class Checked:                                  # the validator's: results.Check
+        metrics = (Check("e_q J5", required=5e-3, achieved=2e-3, unit="rad"),
+                   Check("margin", required=0.5, achieved=0.7, sense=">="))
+        passed = True
+
+    recs = rb.run_sweep(lambda s: [3.0, Report(), Validated(), Checked()][s], [1, 0, 2, 3],
                         executor="serial")
+    # a check's requirement is the metric's limit when it reads achieved <= required
+    assert recs[3] == {"e_q J5": 2e-3, "margin": 0.7, "passed": True,
+                       "limits": {"e_q J5": 5e-3}}
+    recs = recs[:3]
     assert recs[0] == {"t_s": 1.0, "saturated": 1.0, "passed": True}
     assert recs[1]["error"].startswith("TypeError: the validation function must return")
     assert recs[2] == {"e_q J5": 2e-3, "e_q J6": 6e-3, "passed": False,
@@ -251,7 +265,7 @@ def test_bad_input_one_line_value_errors():
              (lambda: rb.draw_samples(ROBOT, 2, spreads={"motor.resistance": 5}), "spreads"),
              (lambda: rb.draw_samples(ROBOT, 2, source="none"), "source")]
     for call, arg in cases:
-        with pytest.raises(ValueError, match=f"^{arg}:") as err:
+        with pytest.raises(InputError, match=f"^{arg}:") as err:
             call()
         assert "\n" not in str(err.value)
     zero = load_robot(ROBOT)
@@ -289,8 +303,11 @@ def test_result_statistics_json_and_plot(tmp_path):
     assert res.violations["ov"][2] == pytest.approx(25 / 15)
     assert res.percentiles["ov"][1] == 12.0
     assert res.samples_per_s == pytest.approx(2.5)
-    text = json.dumps(res.to_json(), allow_nan=False)
+    text = res.to_json(tmp_path / "robustness.json")
     assert json.loads(text)["metrics"]["t_s"][3] is None
+    assert json.loads(text)["passed"] == [True, False, False, False, True]
+    assert (tmp_path / "robustness.json").read_text() == text
+    assert res.to_dict()["status"] == "failed" and not res.passed
     assert "pass rate 40.0 %" in res.table()
     fig = res.plot(tmp_path / "robustness.png")
     assert (tmp_path / "robustness.png").stat().st_size > 0
@@ -309,3 +326,16 @@ def test_text_progress_bar():
     text = out.getvalue()
     assert "50.0%" in text and "100.0% |##########|" in text and "2.00 samples/s" in text
     assert text.endswith("\n")
+
+
+def test_package_layout_and_exports():
+    """The sweep's three jobs live in their own modules; the package and
+    ``cdhr_design.validation`` export the entry points (the latter's ``robustness`` is
+    the function)."""
+    import cdhr_design.validation as validation
+    from cdhr_design.validation.montecarlo import executor, result, sampling
+
+    assert validation.robustness is rb.robustness and callable(validation.robustness)
+    assert validation.RobustnessResult is result.RobustnessResult
+    assert rb.draw_samples is sampling.draw_samples and rb.run_sweep is executor.run_sweep
+    assert not hasattr(rb, "Failure")               # renamed: SampleFailure

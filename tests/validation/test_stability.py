@@ -4,11 +4,13 @@ engine grows or decays at the rate and frequency the eigenvalues predict."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
 from cdhr_design.simulation.sampled import simulate_sampled
-from cdhr_design.validation.design import synthesised_design
+from cdhr_design.validation.design import ValidationError, synthesised_design
 from cdhr_design.validation.stability import (
     Linearisation,
     closed_loop_modes,
@@ -71,6 +73,10 @@ def test_synthesised_design_is_stable_and_a_kick_rings_down(design):
     for modes in modes_along(design, [POSE, [np.pi / 6, 0.0]]):
         assert modes.stable and modes.residual < 1e-6
         assert "-> stable" in modes.table()
+        assert modes.passed and modes.status == "passed"
+        doc = json.loads(modes.to_json())
+        assert doc["stable"] and doc["spectral_radius"] == modes.spectral_radius
+        assert len(doc["modes"]) == len(modes.modes)
     lin = Linearisation(design, None, 3)
     ringing = [m for m in lin.at(POSE).modes if m.frequency_hz > 1.0][0]
     t, dev = perturbed_run(lin, POSE, 4.0)
@@ -80,7 +86,7 @@ def test_synthesised_design_is_stable_and_a_kick_rings_down(design):
     spec = np.abs(np.fft.rfft(sig - sig.mean()))
     freq = np.fft.rfftfreq(sig.size, t[1] - t[0])
     assert freq[np.argmax(spec)] == pytest.approx(ringing.frequency_hz, rel=0.03)
-    with pytest.raises(ValueError, match="angles"):
+    with pytest.raises(ValidationError, match="angles"):
         closed_loop_modes(design, [0.1, 0.2, 0.3])
 
 
@@ -97,3 +103,8 @@ def test_inner_gain_margin_brackets_the_loss_of_stability(design, tmp_path):
         assert closed_loop_modes(scaled, POSE).stable is stable
     gm.plot(tmp_path / "margin.png")
     assert (tmp_path / "margin.png").stat().st_size > 0
+    assert gm.passed and gm.status == "passed" and gm.describe() in gm.table()
+    assert json.loads(gm.to_json()) == gm.to_dict()
+    modes = closed_loop_modes(design, POSE)
+    modes.plot(tmp_path / "modes.png")
+    assert (tmp_path / "modes.png").stat().st_size > 0

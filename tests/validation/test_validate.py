@@ -18,7 +18,7 @@ from cdhr_design.validation.design import (
 )
 from cdhr_design.validation.hardware import HardwareModel, Sensors
 from cdhr_design.validation.trajectory import JointTrajectory, TrajectoryError
-from cdhr_design.validation.validate import ValidationError, validate
+from cdhr_design.validation.validator import ValidationError, validate
 
 #: a short move (0 -> 0.1 rad) keeps the tests quick; the study runs Table 3.2's
 SHORT = JointTrajectory(np.zeros(2), np.full(2, 0.1), 0.02, 0.01, hold=0.5, rest=4.0)
@@ -56,6 +56,28 @@ def test_force_loop_tracks_the_reference_on_average(good):
     move = good.phases["acceleration"] | good.phases["constant velocity"]
     err = good.dF_ref[move] - good.dF[move]
     assert np.abs(err.mean(axis=0)).max() < 0.05 * np.abs(good.dF[move]).mean()
+
+
+def test_report_speaks_the_result_protocol(good, tmp_path):
+    """The report's metrics are results.Check records; to_dict keeps the CLI's keys
+    (value, limit, unit, pass under metrics); to_json is the JSON text (and the file)."""
+    from cdhr_design.results import Check, Status
+
+    m = good.metric("e_q J5 (final)")
+    assert isinstance(m, Check) and m.unit == "rad" and m.sense == "<="
+    assert m.achieved == good.value(m.name) and m.required == 1e-3
+    with pytest.raises(KeyError):
+        good.metric("no such metric")
+    doc = good.to_dict()
+    assert doc["metrics"][m.name] == {"value": m.achieved, "limit": m.required,
+                                      "unit": "rad", "pass": m.passed}
+    assert doc["passed"] is good.passed and doc["failing"] == [c.name for c in good.failing]
+    text = good.to_json(tmp_path / "validation.json")
+    assert json.loads(text)["metrics"][m.name]["limit"] == 1e-3
+    assert (tmp_path / "validation.json").read_text() == text
+    assert good.status is (Status.PASSED if all(c.passed for c in good.metrics)
+                           else Status.FAILED)
+    assert good.passed == good.status.ok
 
 
 def test_inner_gain_times_ten_fails_and_names_it(design):
@@ -154,11 +176,11 @@ def test_rodas3_engine_agrees_with_cvodes(design, good):
     ref = validate(design, SHORT, engine="cvodes")
     for m in good.metrics:
         if m.name.startswith("residual vibration"):
-            assert m.value == pytest.approx(ref.value(m.name), abs=2e-5), m.name
+            assert m.achieved == pytest.approx(ref.value(m.name), abs=2e-5), m.name
         elif m.name.startswith("peak"):
-            assert m.value == pytest.approx(ref.value(m.name), rel=0.03), m.name
+            assert m.achieved == pytest.approx(ref.value(m.name), rel=0.03), m.name
         elif not m.name.startswith("saturation"):
-            assert m.value == pytest.approx(ref.value(m.name), rel=0.015), m.name
+            assert m.achieved == pytest.approx(ref.value(m.name), rel=0.015), m.name
     assert np.abs(good.q - ref.q).max() < 1e-4
 
 
@@ -175,7 +197,7 @@ def test_whole_run_equals_sample_by_sample(design):
                            settle_window=0.1)
     system = robots.build(robot, actuator="torque_mode", friction_law="karnopp",
                           voltage_limit=True, cable_damping_time=5e-4)
-    from cdhr_design.validation.validate import rest_state
+    from cdhr_design.validation.validator import rest_state
 
     x0, _ = rest_state(system, robot, np.zeros(2))
     ctrl = CascadeController(design, HardwareModel())
@@ -208,24 +230,22 @@ def test_vectorised_reference_equals_the_pointwise_one():
 def test_symbolic_material_model_equals_the_numeric_one(design):
     """The shared model with the cable material left symbolic (what a Table A.2 sweep
     uses) has the same dynamics as the model built with the sample's numbers."""
-    from cdhr_design.validation import robustness as rb
+    from cdhr_design.validation.montecarlo import apply_sample, draw_samples, nominal_robot
+    from cdhr_design.validation.validator import plant_model
 
-    plant = rb.apply_sample(rb.nominal_robot("two_link_rig"),
-                            rb.draw_samples("two_link_rig", 1, seed=3)[0])
+    plant = apply_sample(nominal_robot("two_link_rig"), draw_samples("two_link_rig", 1, seed=3)[0])
     assert plant.cable_material.K1 != design.robot.cable_material.K1
-    from cdhr_design.validation import validate as vmod
-
-    numeric, none = vmod.plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
+    numeric, none = plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
                                      pulleys=None, symbolic=False)
-    assert none is None and "parameters" not in numeric.meta
-    shared, values = vmod.plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
+    assert none is None and numeric.parameters is None
+    shared, values = plant_model(plant, voltage_limit=True, cable_damping_time=5e-4,
                                       pulleys=None)
     assert values[0] == plant.cable_material.K1
     x = np.linspace(0.1, 1.0, numeric.nx) * 1e-3
     u = np.array([0.01, -0.02])
     import casadi as ca
 
-    f_shared = ca.Function("f", [shared.x, shared.u, shared.meta["parameters"]],
+    f_shared = ca.Function("f", [shared.x, shared.u, shared.parameters],
                            [shared.xdot])
     assert np.allclose(np.asarray(f_shared(x, u, values)).ravel(), numeric.rhs(x, u),
                        rtol=1e-12, atol=1e-12)
@@ -238,7 +258,7 @@ def test_no_run_exceeds_the_drivers_current_limit():
     now integrates such a run again with more steps, and the peak current is within the
     limit plus the current loop's overshoot (zero for Table A.4's gains) and agrees with
     CVODES within 5 %."""
-    from cdhr_design.validation.validate import current_allowance
+    from cdhr_design.validation.validator import current_allowance
 
     d = synthesised_design("two_link_rig", synthesis="riccati")
     bad = d.with_(inner=tuple(c.scaled(3.0) for c in d.inner))

@@ -1,6 +1,6 @@
 """Validate a cascade design on the nonlinear robot model: pass/fail with the evidence.
 
-The model is 2.40 with the four-element cables, the screw-nut friction 2.22 (Karnopp
+The model is 2.40 with the four-element cables, the screw-nut friction eq. (2.22) (Karnopp
 form, as the simulator integrates it), the motors under their drivers' PI current loops
 (torque mode, with the supply-voltage limit) and the cascade of Fig. 3.10 sampled at
 200 Hz (:mod:`.cascade`), with the hardware effects of :mod:`.hardware`.
@@ -10,7 +10,7 @@ of the parameter set (``[material] damping_time_s``, with its interval; the buil
 Zylon set assumes 5e-4 s: damping ratio 0.85 % at the first cable-link mode, 34 rad/s,
 4 % at the second, 164 rad/s).  The published parameters leave these modes almost
 undamped (zeta ~ 1e-5, Table A.2 being identified from slow relaxation tests), and then
-any force loop designed on the held-joint plant of 3.7 -- the paper's B.11/B.12 and ours
+any force loop designed on the held-joint plant of eq. (3.7) -- the paper's B.11/B.12 and ours
 alike -- drives them slowly unstable (linearised growth rate 0.15 1/s, measured); pass
 ``cable_damping_time=0`` to see it.
 
@@ -34,13 +34,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
 from ..models import robots
 from ..params import Robot
 from ..params.schema import fingerprint
+from ..results import Check, Result, Status
 from ..simulation import simulate
 from .cascade import CascadeController
-from .design import CascadeDesign, joint_numbers
+from .design import CascadeDesign, ValidationError, joint_numbers
 from .hardware import HardwareModel
 from .trajectory import JointTrajectory, PathTrajectory
 
@@ -57,10 +57,6 @@ def damping_time_of(plant: Robot, value: float | None = None) -> float:
         return value
     tau = plant.cable_material.damping_time
     return 0.0 if tau is None else float(tau)
-
-
-class ValidationError(InputError):
-    """A design, trajectory or option that cannot be validated (one line, names it)."""
 
 
 @dataclass(frozen=True)
@@ -88,30 +84,23 @@ class ValidationRequirements:
                 raise ValidationError(f"requirement {k}: expected a positive number, got {v!r}")
 
 
-@dataclass(frozen=True)
-class Metric:
-    """One checked figure."""
-
-    name: str
-    value: float
-    limit: float
-    unit: str
-
-    @property
-    def passed(self) -> bool:
-        """value <= limit."""
-        return bool(np.isfinite(self.value) and self.value <= self.limit)
+def _metric(name: str, value: float, limit: float, unit: str) -> Check:
+    """One checked figure of a run: ``value`` must not exceed ``limit`` (both in
+    ``unit``)."""
+    return Check(name, required=float(limit), achieved=float(value), unit=unit)
 
 
 @dataclass(frozen=True, eq=False)
-class ValidationReport:
+class ValidationReport(Result):
     """Result of :func:`validate`: the checked metrics, the histories and the settings.
 
-    Histories at the sample instants: ``t`` [s], joint angles ``q`` and reference
-    ``q_ref`` [rad], cable forces ``dF`` and references ``dF_ref`` [N], motor ``current``
-    [A] and ``voltage`` [V], end effector ``ee`` in the robot's base frame [m]."""
+    ``metrics`` are :class:`~cdhr_design.results.Check` records (``achieved`` the run's
+    figure, ``required`` its limit; every one reads achieved <= required).  Histories at
+    the sample instants: ``t`` [s], joint angles ``q`` and reference ``q_ref`` [rad], cable
+    forces ``dF`` and references ``dF_ref`` [N], motor ``current`` [A] and ``voltage`` [V],
+    end effector ``ee`` in the robot's base frame [m]."""
 
-    metrics: tuple[Metric, ...]
+    metrics: tuple[Check, ...]
     t: np.ndarray
     q: np.ndarray
     q_ref: np.ndarray
@@ -127,44 +116,51 @@ class ValidationReport:
     ee: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
-    def passed(self) -> bool:
-        """Every metric within its limit."""
-        return all(m.passed for m in self.metrics)
+    def status(self) -> Status:
+        """``PASSED`` when every metric is within its limit, else ``FAILED``."""
+        return Status.PASSED if all(m.passed for m in self.metrics) else Status.FAILED
 
     @property
-    def failing(self) -> tuple[Metric, ...]:
+    def failing(self) -> tuple[Check, ...]:
         """The metrics over their limits."""
         return tuple(m for m in self.metrics if not m.passed)
 
-    def value(self, name: str) -> float:
-        """A metric's value by name."""
+    def metric(self, name: str) -> Check:
+        """A metric by name (``KeyError`` if the run has none of that name)."""
         for m in self.metrics:
             if m.name == name:
-                return m.value
+                return m
         raise KeyError(name)
+
+    def value(self, name: str) -> float:
+        """A metric's achieved value by name (its unit: ``metric(name).unit``)."""
+        return self.metric(name).achieved
 
     def table(self) -> str:
         """One line per metric with its limit and pass/fail."""
         rows = [f"{'metric':34s} {'value':>11s} {'limit':>11s} {'unit':>5s}  pass"]
-        rows += [f"{m.name:34s} {m.value:11.4g} {m.limit:11.4g} {m.unit:>5s}  "
+        rows += [f"{m.name:34s} {m.achieved:11.4g} {m.required:11.4g} {m.unit:>5s}  "
                  f"{'yes' if m.passed else 'NO'}" for m in self.metrics]
         rows.append(f"hardware: {self.hardware}")
         rows.append("PASSED" if self.passed else
                     "FAILED: " + ", ".join(m.name for m in self.failing))
         return "\n".join(rows)
 
-    def to_json(self) -> dict:
-        """Metrics and verdict (no histories)."""
-        return {"passed": self.passed, "hardware": self.hardware, "notes": list(self.notes),
-                "metrics": {m.name: {"value": m.value, "limit": m.limit, "unit": m.unit,
-                                     "pass": m.passed} for m in self.metrics},
+    def to_dict(self) -> dict:
+        """Metrics and verdict (no histories): ``metrics`` maps each name to ``value``
+        (achieved), ``limit`` (required), ``unit`` and ``pass`` (the CLI's JSON keys)."""
+        return {"passed": self.passed, "status": self.status.value,
+                "hardware": self.hardware, "notes": list(self.notes),
+                "metrics": {m.name: {"value": m.achieved, "limit": m.required,
+                                     "unit": m.unit, "pass": m.passed}
+                            for m in self.metrics},
                 "failing": [m.name for m in self.failing], "wall_time_s": self.wall_time_s}
 
-    def plot(self, path=None):
+    def plot(self, path=None, **kw):
         """Tracking and force errors per joint with the phases shaded (cf. Fig. 3.11)."""
         from ..plotting.validation import plot_validation
 
-        return plot_validation(self, path)
+        return plot_validation(self, path, **kw)
 
 
 def _check_pulley_ranges(design: CascadeDesign, trajectory: JointTrajectory) -> None:
@@ -183,10 +179,10 @@ def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.nda
     """Static state at joint angles ``q0`` [rad] under gravity, with the motor torques
     [N m] that hold it (cable strains, motor currents and the drivers' integrators solved;
     friction off for the solve: at rest it is not engaged)."""
-    opts = system.meta["options"]
+    opts = system.robot_model.options
     free_sys = robots.build(robot, actuator="torque_mode", friction=False, cable=opts.cable,
                             cable_damping_time=opts.cable_damping_time, pulleys=opts.pulleys)
-    chain = system.meta["chain"]
+    chain = system.robot_model.chain
     n = robot.n_joints
     jl = robot.cable_jacobian_matrix(q0)
     load = chain.gravity_torque(q0)
@@ -386,7 +382,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
         t_fail = float(hist["t"][-1]) if hist["t"].size else 0.0
         empty = np.zeros((0, n))
         return ValidationReport(
-            metrics=(Metric("closed loop bounded (run completed)", 1.0, 0.0, "-"),),
+            metrics=(_metric("closed loop bounded (run completed)", 1.0, 0.0, "-"),),
             t=np.zeros(0), q=empty, q_ref=empty, dF=empty, dF_ref=empty, current=empty,
             voltage=empty, phases={}, joint_names=tuple(f"J{j}" for j in joint_numbers(robot)),
             hardware=hw.describe(),
@@ -413,28 +409,28 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
         for i, nm in enumerate(names):
             val_q = float(e_q[m, i].max()) if m.any() else 0.0
             val_f = float(e_f[m, i].max()) if m.any() else 0.0
-            metrics.append(Metric(f"e_q {nm} ({phase})", val_q, lim_q, "rad"))
-            metrics.append(Metric(f"e_dF {nm} ({phase})", val_f, lim_f, "N"))
+            metrics.append(_metric(f"e_q {nm} ({phase})", val_q, lim_q, "rad"))
+            metrics.append(_metric(f"e_dF {nm} ({phase})", val_f, lim_f, "N"))
     rest = phases["rest"]
     tail = rest & (t >= t[rest].max() - trajectory.settle_window) if rest.any() else rest
     i_max = np.asarray(plant.driver.current_max, float) * np.ones(n)
     v_max = np.asarray(plant.driver.voltage_max, float) * np.ones(n)
     for i, nm in enumerate(names):
         final = float(e_q[rest, i][-1]) if rest.any() else float("nan")
-        metrics.append(Metric(f"e_q {nm} (final)", final, req.position_error_final_rad,
+        metrics.append(_metric(f"e_q {nm} (final)", final, req.position_error_final_rad,
                               "rad"))
         vib = float(np.ptp(q[tail, i])) if tail.any() else float("nan")
-        metrics.append(Metric(f"residual vibration {nm}", vib, req.residual_vibration_rad,
+        metrics.append(_metric(f"residual vibration {nm}", vib, req.residual_vibration_rad,
                               "rad"))
         sat = (np.abs(cur[:, i]) >= 0.999 * i_max[i]) | (np.abs(volt[:, i]) >= 0.999 * v_max[i])
-        metrics.append(Metric(f"saturation time {nm}", float(sat.mean()),
+        metrics.append(_metric(f"saturation time {nm}", float(sat.mean()),
                               req.saturation_fraction, "-"))
-        metrics.append(Metric(f"peak current {nm}", float(np.abs(cur[:, i]).max()),
+        metrics.append(_metric(f"peak current {nm}", float(np.abs(cur[:, i]).max()),
                               float(i_max[i]), "A"))
-        metrics.append(Metric(f"peak voltage {nm}", float(np.abs(volt[:, i]).max()),
+        metrics.append(_metric(f"peak voltage {nm}", float(np.abs(volt[:, i]).max()),
                               float(v_max[i]), "V"))
     kp_d, kd_d = np.diag(design.outer.K_P), np.diag(design.outer.K_D)
-    notes = (f"outer loop: {design.outer_reading} reading of 3.16, K_P diag "
+    notes = (f"outer loop: {design.outer_reading} reading of eq. (3.16), K_P diag "
              f"[{', '.join(f'{v:.4g}' for v in kp_d)}], K_D diag "
              f"[{', '.join(f'{v:.4g}' for v in kd_d)}]",
              f"cable damping tau_d = {cable_damping_time:.3g} s "

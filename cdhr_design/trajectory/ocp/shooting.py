@@ -1,4 +1,5 @@
-"""The multiple-shooting intervals of the OCP (:func:`~.ocp.plan_optimal`).
+"""Multiple shooting: the transcription :class:`MultipleShooting` and its intervals
+(:func:`~.plan.plan_optimal` with ``method="multiple-shooting"``).
 
 :func:`shooting_interval` is one interval: x(t_k) and the interval's input to x(t_{k+1})
 and the path residuals along it, by implicit collocation steps solved with Newton's method
@@ -19,11 +20,15 @@ mapped function's own Jacobian: one sweep per point), kept likewise.  Higher der
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["ROOTFINDER", "CachedIntervals", "shooting_interval", "shooting_intervals"]
+from .transcription import Transcribed, Transcription
+
+__all__ = ["ROOTFINDER", "CachedIntervals", "MultipleShooting", "shooting_interval",
+           "shooting_intervals"]
 
 #: Newton solver of the implicit stages of the multiple-shooting integrator
 ROOTFINDER = "newton"
@@ -211,3 +216,42 @@ def shooting_intervals(stage, sx: np.ndarray, intervals: int, refdata: np.ndarra
     fun = ca.Function("intervals", args, mapped(*args, ca.DM(refdata)),
                       ["x0", "u0", "u1", "h"], ["x_end", "residuals"])
     return CachedIntervals("intervals_kept", fun)
+
+
+@dataclass(frozen=True)
+class MultipleShooting(Transcription):
+    """Multiple shooting: the node states only are NLP variables; every interval is
+    integrated inside the NLP functions by ``integrator`` (``"radau"``: ``substeps``
+    implicit collocation steps of ``degree`` at the ``scheme`` points solved by Newton's
+    method; ``"rk4"``: ``substeps`` explicit RK4 steps), evaluated once per point
+    (:class:`CachedIntervals`). The path residuals are lifted to NLP variables so that
+    the objective does not call the intervals."""
+
+    integrator: str = "radau"
+    substeps: int = 1
+    degree: int = 3
+    scheme: str = "radau"
+    method = "multiple-shooting"
+
+    def transcribe(self, opti, stage, sx, xm, u_start, u_end, hrow, refdata, threads
+                   ) -> Transcribed:
+        """Add the kept intervals and the lifted residuals to ``opti`` (see
+        :meth:`~.transcription.Transcription.transcribe`)."""
+        n = xm.shape[1] - 1
+        kept = shooting_intervals(stage, sx, n, refdata, self.integrator, self.substeps,
+                                  self.degree, self.scheme, threads)
+        xend, res_intervals = kept(xm[:, :-1], u_start, u_end, hrow)
+        # the path residuals as variables: the objective is then a sum of squares of
+        # variables, its gradient and Hessian free of the intervals' Newton solves
+        path_res = opti.variable(*res_intervals.shape)
+        opti.subject_to(ca.vec(path_res - res_intervals) == 0)
+
+        def initialise(opti_, interp, nodes, h_ref):
+            opti_.set_initial(path_res, opti_.value(res_intervals, opti_.initial()))
+
+        plural = "s" if self.substeps > 1 else ""
+        label = (f"multiple-shooting ({self.integrator}, {self.substeps} step{plural}"
+                 + (f", {self.scheme} degree {self.degree})" if self.integrator == "radau"
+                    else ")"))
+        return Transcribed(x_end=xend, path_residuals=path_res, defects=[],
+                           initialise=initialise, label=label, owned=[kept])

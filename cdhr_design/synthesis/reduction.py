@@ -1,0 +1,90 @@
+"""Reduction of an inner-loop controller: its fast modes residualised ("the simplification
+of the high-frequency poles" of appendix B), balanced truncation to the least order that
+still meets Table 3.1, and the integrator that W1's near-integrator stands for restored."""
+
+from __future__ import annotations
+
+import warnings
+
+import control
+import numpy as np
+
+from .requirements import Requirements
+from .verification import verify
+
+__all__ = ["least_order", "reduce_fast_modes", "restore_integrator"]
+
+
+def reduce_fast_modes(controller: control.StateSpace, cutoff: float = 500.0
+                      ) -> control.StateSpace:
+    """Residualise the modes faster than ``cutoff`` [rad/s] (DC gain kept).
+
+    "The simplification of the high-frequency poles" of appendix B: ordered real Schur
+    form (slow block first), block-diagonalised by a Sylvester equation, then the fast
+    block replaced by its static gain.
+    """
+    from scipy import linalg
+
+    k = control.ss(controller)
+    a, b, c, d = (np.atleast_2d(np.asarray(m, float)) for m in (k.A, k.B, k.C, k.D))
+    mag = np.abs(np.linalg.eigvals(a))
+    if np.all(mag < cutoff) or np.all(mag >= cutoff):
+        return k
+    thr = mag[mag < cutoff].max()
+    t, z, n1 = linalg.schur(a, output="real",
+                            sort=lambda re, im: np.hypot(re, im) <= thr * (1 + 1e-9))
+    b1, c1 = z.T @ b, c @ z
+    t11, t12, t22 = t[:n1, :n1], t[:n1, n1:], t[n1:, n1:]
+    x = linalg.solve_sylvester(t11, -t22, -t12)
+    bs = b1[:n1] - x @ b1[n1:]
+    cs, cf = c1[:, :n1], c1[:, :n1] @ x + c1[:, n1:]
+    d_red = d - cf @ np.linalg.solve(t22, b1[n1:])
+    return control.ss(t11, bs, cs, d_red)
+
+
+def restore_integrator(controller: control.StateSpace, eps: float
+                       ) -> tuple[control.StateSpace, str]:
+    """Move the controller pole that W1's near-integrator leaves at about ``eps`` [rad/s]
+    to the origin: K(s) (s + p) / s.
+
+    The near-integrator (eps = a / 100) is a numerical device of the synthesis (an exact
+    integrator in W1 is unstabilisable in the generalised plant); the controller inherits
+    it as a real pole near eps, which caps its gain below eps (0.5 at DC instead of the
+    4.85 of eq. (B.11) for joint 5).  Above about 10 eps the controller is unchanged; the
+    cascade on the nonlinear rig then rejects the slow friction and gravity disturbances
+    (constant-velocity force error 7.5 N -> 3.3 N, measured).  The caller re-verifies.
+    Unchanged (with the reason) when no real pole lies within a factor two of eps.
+    """
+    k = control.ss(controller)
+    poles = k.poles()
+    real = [p for p in poles if abs(p.imag) < 1e-12 and p.real < 0]
+    if not real:
+        return k, "no integrator restored (no real controller pole)"
+    p = min(real, key=lambda v: abs(abs(v.real) - eps))
+    if not 0.5 * eps <= abs(p.real) <= 2 * eps:
+        return k, (f"no integrator restored (no real pole near eps = {eps:.3g} rad/s)")
+    s = control.tf("s")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        k_int = control.minreal(control.tf(k) * (s - p.real) / s, verbose=False)
+    return control.ss(k_int), (f"pole at {p.real:.3g} rad/s (W1's near-integrator) moved to "
+                               "the origin")
+
+
+def least_order(controller: control.StateSpace, plant, req: Requirements,
+                min_order: int = 1) -> tuple[control.StateSpace, str]:
+    """Balanced truncation (DC gain matched) of a stable ``controller`` to the least order,
+    from ``min_order`` up, whose loop with ``plant`` still meets every Table 3.1 line; the
+    controller itself if no lower order does (B.11/B.12 are third order)."""
+    k = control.ss(controller)
+    if k.nstates <= min_order or np.any(np.real(k.poles()) >= 0):
+        return k, f"kept at {k.nstates} states"
+    for order in range(min_order, k.nstates):
+        try:
+            cand = control.balred(k, order, method="matchdc")
+        except (ValueError, np.linalg.LinAlgError, control.ControlArgument):
+            continue
+        if verify(cand, plant, req).passed:
+            return control.ss(cand), (f"balanced truncation {k.nstates} -> {order} states, "
+                                      "the least order meeting every requirement")
+    return k, f"kept at {k.nstates} states (no lower order meets every requirement)"

@@ -1,0 +1,111 @@
+"""Bad command-line input of every command ends in one line, a non-zero exit, nothing
+written: numeric flags (issue 17's "CLI values" class), output targets ("output
+paths"), a closed pipe and a full disk ("streams"). Each case fails before any model is
+built, so the suite is quick."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cdhr_design.cli import main
+
+#: (argv, the flag the message must name): values no command can use
+BAD_VALUES = [
+    (["synth", "inner", "--joint", "0"], "--joint"),
+    (["synth", "inner", "--joint", "-1"], "--joint"),
+    (["synth", "inner", "--rate", "nan"], "--rate"),
+    (["synth", "arm", "--max-iter", "0"], "--max-iter"),
+    (["synth", "hinf", "p.npz", "--nmeas", "0"], "--nmeas"),
+    (["pulley", "design", "--robot", "planar6_ansaldo", "--joint", "0"], "--joint"),
+    (["plan", "--example", "manhole_inspection", "--dt", "0"], "--dt"),
+    (["plan", "--example", "manhole_inspection", "--dt", "nan"], "--dt"),
+    (["plan", "--example", "manhole_inspection", "--intervals", "0"], "--intervals"),
+    (["validate", "--modes", "-3"], "--modes"),
+    (["validate", "--seed", "-1"], "--seed"),
+    (["validate", "--rate", "inf"], "--rate"),
+    (["validate", "--inner-gain", "0"], "--inner-gain"),
+    (["robustness", "--samples", "0"], "--samples"),
+    (["robustness", "--workers", "0"], "--workers"),
+    (["simulate-bench", "harmonic", "--out", "x.csv", "--noise", "nan"], "--noise"),
+    (["identify", "cable", "log.csv", "--length", "-1"], "--length"),
+]
+
+
+def _tree(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("argv, flag", BAD_VALUES, ids=lambda v: " ".join(v)
+                         if isinstance(v, list) else v)
+def test_bad_flag_values_are_one_line_exit_2(argv, flag, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert info.value.code == 2
+    assert len(err.strip().splitlines()) == 1 and flag in err and "Traceback" not in err
+    assert _tree(tmp_path) == {}
+
+
+def test_output_targets_are_checked_before_any_work(tmp_path, capsys):
+    keep = tmp_path / "earlier.json"
+    keep.write_text('{"an": "earlier result"}')
+    folder = tmp_path / "a_dir"
+    folder.mkdir()
+    before = _tree(tmp_path)
+    cases = [
+        (["validate", "--json", str(tmp_path / "missing" / "v.json")], "--json", "folder"),
+        (["validate", "--json", str(folder)], "--json", "is a directory"),
+        (["validate", "--plot", str(keep)], "--plot", "is a file"),
+        (["identify", "harmonic", "x.csv", "--plot", str(tmp_path / "fit.xyz")], "--plot",
+         ".png, .pdf, .svg"),
+        (["pulley", "design", "--example", "pendulum", "--stl", str(tmp_path / "p.obj")],
+         "--stl", ".stl"),
+        (["plan", "--example", "manhole_inspection", "--out", str(folder)], "--out",
+         "is a directory"),
+        (["synth", "inner", "--c-header", str(tmp_path / "no" / "k.h")], "--c-header",
+         "folder"),
+    ]
+    for argv, flag, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1, err
+        assert flag in err and message in err, err
+    assert _tree(tmp_path) == before
+
+
+def test_a_negative_first_angle_is_a_value_not_a_flag():
+    from cdhr_design.cli.parser import build_parser
+    from cdhr_design.cli.values import join_negative_values
+
+    argv = ["pulley", "design", "--robot", "planar6_ansaldo", "--joint", "2", "--pose",
+            "-1.5708,0,0,0,0,0"]
+    args = build_parser().parse_args(join_negative_values(argv))
+    assert args.pose == "-1.5708,0,0,0,0,0" and args.robot_joint == 2
+    args = build_parser().parse_args(join_negative_values(
+        ["validate", "--trajectory", "-0.1:0.1:0.02:0.01"]))
+    assert args.trajectory == "-0.1:0.1:0.02:0.01"
+
+
+def test_a_closed_pipe_is_not_a_traceback():
+    proc = subprocess.run(f"{sys.executable} -m cdhr_design.cli params show planar6_ansaldo"
+                          " | head -1", shell=True, capture_output=True, text=True)
+    assert proc.stdout.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_a_full_disk_is_one_line_exit_1():
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "cdhr_design.cli", "params", "dump",
+                               "two_link_rig"], stdout=full, stderr=subprocess.PIPE,
+                              text=True)
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        "cdhr: error: cannot write the output: No space left on device"]
