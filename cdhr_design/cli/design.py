@@ -86,7 +86,6 @@ def cmd_synth_arm(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    import numpy as np
 
     from ..params import ParameterError
     from ..synthesis import export
@@ -94,28 +93,18 @@ def cmd_synth(args) -> int:
     if args.what == "arm":
         return cmd_synth_arm(args)
     if args.what == "hinf":
-        from ..synthesis.hinf import hinf_syn, partitioned_plant
+        from ..synthesis.hinf import hinf_syn, read_plant_npz
 
         if not args.plant:
             raise ParameterError("synth hinf: give the generalised plant PLANT.npz")
-        try:
-            data = np.load(args.plant)
-        except (OSError, ValueError) as exc:
-            raise ParameterError(f"{args.plant}: cannot read as .npz: {exc}") from None
-        keys = set(data.files)
-
-        def get(*names, required=True):
-            for n in names:
-                if n in keys:
-                    return data[n]
-            if required:
-                raise ParameterError(f"{args.plant}: key {' or '.join(names)} missing "
-                                     f"(has {', '.join(sorted(keys))})")
-            return None
-
-        plant = partitioned_plant(get("A"), get("B1"), get("B2", "B"), get("C1"),
-                                  get("C2", "C"), get("D11"), get("D12"), get("D21"),
-                                  get("D22", required=False))
+        ignored = [f for f, v in (("--joint", args.joint), ("--rate", args.rate),
+                                  ("--weights", args.weights), ("--requirements",
+                                                                args.requirements))
+                   if v is not None]
+        if ignored:
+            raise ParameterError(f"synth hinf: {', '.join(ignored)} belong to 'synth inner'; "
+                                 "a plant file carries its own weights")
+        plant = read_plant_npz(args.plant, nmeas=args.nmeas, ncon=args.ncon)
         res = hinf_syn(plant, nmeas=args.nmeas, ncon=args.ncon, method=args.path)
         print(f"gamma achieved {res.gamma_achieved:.6g} by the {res.method} path (LMI "
               f"{res.gamma_lmi:.6g}, Riccati {res.gamma_riccati:.6g}; {res.solver_status}), "
@@ -127,6 +116,12 @@ def cmd_synth(args) -> int:
     from ..synthesis.inner import design_inner_loop
     from ..synthesis.requirements import load_requirements
 
+    if args.plant:
+        raise ParameterError(f"synth {args.what}: {args.plant}: a plant file is for "
+                             "'synth hinf'")
+    args.joint = 5 if args.joint is None else args.joint
+    args.rate = 200.0 if args.rate is None else args.rate
+    args.weights = args.weights or "derived"
     req = load_requirements(args.requirements)
     design = design_inner_loop(args.robot, args.joint, requirements=req,
                                weights_kind=args.weights)

@@ -97,11 +97,13 @@ def build_parser() -> argparse.ArgumentParser:
     py.add_argument("what", choices=["inner", "arm", "hinf"])
     py.add_argument("plant", nargs="?", help="synth hinf: generalised plant .npz")
     py.add_argument("--robot", default="planar6_ansaldo")
-    py.add_argument("--joint", type=positive_int, default=5,
+    py.add_argument("--joint", type=positive_int, default=None,
                     help="joint number, 1..n (default 5)")
     py.add_argument("--requirements", help="TOML with a [requirements] table (Table 3.1)")
-    py.add_argument("--weights", choices=["derived", "paper"], default="derived")
-    py.add_argument("--rate", type=positive_float, default=200.0,
+    py.add_argument("--weights", choices=["derived", "paper"], default=None,
+                    help="synth inner: weights derived from the requirements, or the printed "
+                    "B.5-B.10 (default derived)")
+    py.add_argument("--rate", type=positive_float, default=None,
                     help="controller rate [Hz] (default 200)")
     py.add_argument("--method", choices=["tustin", "zoh"], default="tustin")
     py.add_argument("--out", help="controller JSON")

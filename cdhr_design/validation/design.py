@@ -43,6 +43,7 @@ class InnerController:
     A, B, C, D : discrete state-space matrices (error [N] -> command [per mille])
     dt : sample time [s]
     source : where it came from (file name or "synthesised")
+    designed_for : the robot the file says it was designed for ("" if it does not say)
     """
 
     joint: int
@@ -52,6 +53,7 @@ class InnerController:
     D: np.ndarray
     dt: float
     source: str = ""
+    designed_for: str = ""
 
     @classmethod
     def from_statespace(cls, joint: int, sys_: control.StateSpace, source: str = ""
@@ -191,7 +193,8 @@ def _read_document(p: Path) -> dict:
     return doc
 
 
-def _controller_entry(p: Path, entry, robot: Robot, where: str) -> InnerController:
+def _controller_entry(p: Path, entry, robot: Robot, where: str,
+                      default_robot: str = "") -> InnerController:
     """One ``{"joint", "discrete": {A, B, C, D, dt_s}}`` entry of a controller file."""
     if not isinstance(entry, dict):
         raise ParameterError(f"{p}: {where} is not a JSON object")
@@ -206,7 +209,12 @@ def _controller_entry(p: Path, entry, robot: Robot, where: str) -> InnerControll
         if key not in disc:
             raise ParameterError(f"{p}: {where}discrete.{key} missing")
     joint = entry["joint"]
-    if not isinstance(joint, int) or joint not in joint_numbers(robot):
+    designed_for = entry.get("robot", default_robot)
+    if not isinstance(designed_for, str):
+        raise ParameterError(f"{p}: {where}robot must be a parameter-set name, got "
+                             f"{designed_for!r}")
+    if isinstance(joint, bool) or not isinstance(joint, int) or \
+            joint not in joint_numbers(robot):
         raise ParameterError(f"{p}: {where}joint {joint!r} is not a joint of {robot.name} "
                              f"({', '.join(map(str, joint_numbers(robot)))})")
     try:
@@ -225,7 +233,7 @@ def _controller_entry(p: Path, entry, robot: Robot, where: str) -> InnerControll
     if not all(np.all(np.isfinite(m)) for m in (a, b, c, d)) or not (np.isfinite(dt) and
                                                                     dt > 0):
         raise ParameterError(f"{p}: {where}discrete matrices must be finite and dt_s > 0")
-    return InnerController(joint, a, b, c, d, dt, str(p))
+    return InnerController(joint, a, b, c, d, dt, str(p), designed_for)
 
 
 def load_inner_controllers(paths, robot: Robot) -> tuple[InnerController, ...]:
@@ -248,7 +256,9 @@ def load_inner_controllers(paths, robot: Robot) -> tuple[InnerController, ...]:
             entries = doc["inner"]
             if not isinstance(entries, list):
                 raise ParameterError(f"{p}: 'inner' must be a list of controllers")
-            ctrls = [_controller_entry(p, e, robot, f"inner[{k}].")
+            top = doc.get("robot", "")
+            ctrls = [_controller_entry(p, e, robot, f"inner[{k}].",
+                                       top if isinstance(top, str) else "")
                      for k, e in enumerate(entries)]
         else:
             ctrls = [_controller_entry(p, doc, robot, "")]

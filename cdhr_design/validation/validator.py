@@ -440,6 +440,10 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
              f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}",
              f"engine: {engine}" + (f" ({substeps} steps per period)" if engine == "rodas3"
                                     else f" (rtol {rtol:g})")) + ((refined,) if refined else ())
+    notes += tuple(f"inner controller of joint {c.joint} ({c.source}) was designed for "
+                   f"{c.designed_for}, validated on {design.robot.name}"
+                   for c in design.inner if c.designed_for
+                   and c.designed_for != design.robot.name)
     return ValidationReport(metrics=tuple(metrics), t=t, q=q, q_ref=q_ref, dF=dF,
                             dF_ref=hist["dF_ref"], current=cur, voltage=volt,
                             phases=phases, joint_names=names, hardware=hw.describe(),

@@ -120,3 +120,39 @@ def test_robustness_cli_serial_two_samples(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["n"] == 2
     assert "pass rate" in capsys.readouterr().out
+
+
+def test_synth_hinf_reads_python_controls_unpartitioned_layout(tmp_path, capsys):
+    gen = _mixed_sensitivity_npz(tmp_path / "p.npz")
+    np.savez(tmp_path / "abcd.npz", A=gen.A, B=gen.B, C=gen.C, D=gen.D)
+    outs = []
+    for name in ("p.npz", "abcd.npz"):
+        out = tmp_path / f"{name}.json"
+        assert main(["synth", "hinf", str(tmp_path / name), "--nmeas", "1", "--ncon", "1",
+                     "--out", str(out)]) == 0
+        outs.append(json.loads(out.read_text())["gamma_achieved"])
+    assert outs[0] == pytest.approx(outs[1], rel=1e-9)     # the same plant, the same design
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda p: np.save(p.with_suffix(".npy"), np.eye(2)) or p.with_suffix(".npy"),
+     "a single array (.npy)"),
+    (lambda p: (p.write_bytes(b"PK\x03\x04 truncated"), p)[1], "cannot read as .npz"),
+    (lambda p: (np.savez(p, A=np.array(["x"]), B=np.eye(1), C=np.eye(1), D=np.eye(1)), p)[1],
+     "key A: of dtype"),
+    (lambda p: (np.savez(p, A=np.eye(2) * 1j, B=np.ones((2, 2)), C=np.ones((2, 2)),
+                         D=np.zeros((2, 2))), p)[1], "key A: complex"),
+    (lambda p: (np.savez(p, A=np.array([[np.nan]]), B=np.ones((1, 2)), C=np.ones((2, 1)),
+                         D=np.zeros((2, 2))), p)[1], "key A: expected finite"),
+])
+def test_synth_hinf_bad_plant_files_are_one_line(tmp_path, capsys, make, message):
+    path = make(tmp_path / "bad.npz")
+    assert main(["synth", "hinf", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(path) in err and message in err and "\n" not in err
+
+
+def test_synth_hinf_refuses_the_inner_loop_flags(tmp_path, capsys):
+    _mixed_sensitivity_npz(tmp_path / "p.npz")
+    assert main(["synth", "hinf", str(tmp_path / "p.npz"), "--joint", "5"]) == 2
+    assert "--joint" in capsys.readouterr().err

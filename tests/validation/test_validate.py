@@ -288,3 +288,24 @@ def test_current_loop_overshoot_against_python_control():
     robot = load_robot("two_link_rig")
     m, dr = robot.motor, robot.driver
     assert np.all(current_loop_overshoot(m.resistance, m.inductance, dr.kp, dr.ki) == 0.0)
+
+
+def test_a_controller_file_names_the_robot_it_was_designed_for(tmp_path):
+    import json as _json
+
+    from cdhr_design.params import ParameterError, load_robot
+    from cdhr_design.validation.design import load_inner_controllers
+
+    doc = {"robot": "planar6_ansaldo", "joint": 5,
+           "discrete": {"A": [[0.5]], "B": [[1.0]], "C": [[1.0]], "D": [[0.1]],
+                        "dt_s": 0.005}}
+    path = tmp_path / "j5.json"
+    path.write_text(_json.dumps(doc))
+    (c,) = load_inner_controllers([path], load_robot("two_link_rig"))
+    assert c.designed_for == "planar6_ansaldo"
+    path.write_text(_json.dumps({**doc, "joint": True}))
+    with pytest.raises(ParameterError, match="joint True"):
+        load_inner_controllers([path], load_robot("two_link_rig"))
+    path.write_text(_json.dumps({**doc, "discrete": {**doc["discrete"], "A": [[float("nan")]]}}))
+    with pytest.raises(ParameterError, match="finite"):
+        load_inner_controllers([path], load_robot("two_link_rig"))

@@ -146,7 +146,7 @@ from __future__ import annotations
 from .closed_loop import closed_loop, hinf_norm
 from .lmi import check_lmi_options, hinf_lmi
 from .lmi_sdp import CLARABEL_SETTINGS
-from .partition import PlantParts, partition, partitioned_plant
+from .partition import PlantParts, partition, partitioned_plant, read_plant_npz
 from .result import (
     BOUND_LIMITED,
     METHODS,
@@ -163,4 +163,4 @@ from .syn import hinf_syn
 __all__ = ["BOUND_LIMITED", "CLARABEL_SETTINGS", "METHODS", "OPTIMAL", "OPTIMAL_INACCURATE",
            "STATUSES", "HinfResult", "PlantParts", "SynthesisError", "check_lmi_options",
            "closed_loop", "hinf_lmi", "hinf_norm", "hinf_riccati", "hinf_syn", "level_status",
-           "partition", "partitioned_plant", "riccati_assumptions"]
+           "partition", "partitioned_plant", "read_plant_npz", "riccati_assumptions"]

@@ -21,7 +21,8 @@ import numpy as np
 
 from ...errors import InputError
 
-__all__ = ["PlantParts", "as_matrix", "partition", "partitioned_plant"]
+__all__ = ["NPZ_BLOCKS", "PlantParts", "as_matrix", "partition", "partitioned_plant",
+           "read_plant_npz"]
 
 
 class PlantParts(NamedTuple):
@@ -167,3 +168,92 @@ def partition(plant, nmeas: int, ncon: int) -> PlantParts:
     nw, nz = m - ncon, p - nmeas
     return PlantParts(A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:],
                       D[nz:, :nw], D[nz:, nw:])
+
+
+#: keys of a partitioned plant file (B, C and D22 may stand for B2, C2 and 0)
+NPZ_BLOCKS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
+
+
+def read_plant_npz(path, nmeas: int = 1, ncon: int = 1) -> control.StateSpace:
+    """The generalized plant stored in an ``.npz`` file, for ``cdhr synth hinf``.
+
+    Two layouts are read: the partitioned blocks ``A, B1, B2, C1, C2, D11, D12, D21``
+    (``D22`` optional; ``B``/``C`` accepted for ``B2``/``C2``), or python-control's
+    ``A, B, C, D`` of the whole plant, whose last ``nmeas`` outputs are the measurements
+    and last ``ncon`` inputs the controls (the ``hinfsyn`` convention).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npz`` file (``numpy.savez``); no pickled objects are loaded.
+    nmeas, ncon : int
+        Measurement and control channel counts (used for the ``A, B, C, D`` layout and
+        checked against the blocks otherwise).
+
+    Returns
+    -------
+    control.StateSpace
+        The plant with inputs ``[w; u]`` and outputs ``[z; y]``.
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the key: not an ``.npz`` archive (an ``.npy``, a
+        truncated file), a missing block, an array that is not real and numeric (strings,
+        objects, complex numbers), a non-finite entry, inconsistent sizes.
+    """
+    import zipfile
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        data = np.load(p, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(f"{p}: cannot read as .npz: {exc}") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise InputError(f"{p}: a single array (.npy), expected an .npz archive of the "
+                         f"plant's matrices ({', '.join(NPZ_BLOCKS[:-1])} or A, B, C, D)")
+    with data:
+        arrays = {}
+        for key in data.files:
+            try:
+                arr = data[key]
+            except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+                raise InputError(f"{p}: key {key}: cannot read: {exc}") from None
+            if arr.dtype.kind not in "biuf":
+                what = "complex" if arr.dtype.kind == "c" else f"of dtype {arr.dtype}"
+                raise InputError(f"{p}: key {key}: {what}; expected a real numeric matrix")
+            if not np.all(np.isfinite(arr)):
+                raise InputError(f"{p}: key {key}: expected finite numbers")
+            arrays[key] = np.atleast_2d(np.asarray(arr, dtype=float))
+    keys = set(arrays)
+    if {"A", "B", "C", "D"} <= keys and not keys & {"B1", "C1", "D11"}:
+        a, b, c, d = (arrays[k] for k in "ABCD")
+        if b.ndim != 2 or c.ndim != 2 or d.shape != (c.shape[0], b.shape[1]):
+            raise InputError(f"{p}: A {a.shape}, B {b.shape}, C {c.shape}, D {d.shape} do "
+                             "not form a state-space system")
+        if not (0 < ncon < b.shape[1] and 0 < nmeas < c.shape[0]):
+            raise InputError(f"{p}: --ncon {ncon} of {b.shape[1]} inputs and --nmeas "
+                             f"{nmeas} of {c.shape[0]} outputs: each must leave at least "
+                             "one exogenous channel")
+        nw, nz = b.shape[1] - ncon, c.shape[0] - nmeas
+        return partitioned_plant(a, b[:, :nw], b[:, nw:], c[:nz], c[nz:], d[:nz, :nw],
+                                 d[:nz, nw:], d[nz:, :nw], d[nz:, nw:])
+
+    def get(*names, required=True):
+        for n in names:
+            if n in arrays:
+                return arrays[n]
+        if required:
+            raise InputError(f"{p}: key {' or '.join(names)} missing (has "
+                             f"{', '.join(sorted(keys))}; or give A, B, C, D with --nmeas "
+                             "and --ncon)")
+        return None
+
+    plant = partitioned_plant(get("A"), get("B1"), get("B2", "B"), get("C1"), get("C2", "C"),
+                              get("D11"), get("D12"), get("D21"), get("D22", required=False))
+    nu, ny = get("B2", "B").shape[1], get("C2", "C").shape[0]
+    if (nu, ny) != (ncon, nmeas):
+        raise InputError(f"{p}: the blocks give {nu} control input(s) and {ny} "
+                         f"measurement(s); --ncon {ncon} and --nmeas {nmeas} disagree")
+    return plant
