@@ -15,7 +15,7 @@ from ..models import actuator as act
 from ..models import friction as fri
 from ..models.ports import assemble
 from ..models.sources import free_end
-from ..params import Robot, load_robot
+from ..params import ParameterError, Robot, load_robot
 from ..simulation import simulate
 
 
@@ -66,6 +66,10 @@ def harmonic_bench(robot: Robot | str = "gear_joint_bench", *,
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
     h = robot.harmonic_friction
+    if h is None and (alpha is None or beta is None):
+        raise ParameterError(f"harmonic bench: {robot.name} has no [harmonic_friction] "
+                             "parameters (alpha, beta of eq. (5.1)); use a set that has, "
+                             "e.g. gear_joint_bench")
     alpha = float(h.alpha[0]) if alpha is None else alpha
     beta = float(h.beta[0]) if beta is None else beta
     m = robot.motor
@@ -136,6 +140,10 @@ def bushing_bench(robot: Robot | str = "gear_joint_bench", *, setpoints=(0.9, -0
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
     bf = robot.bushing_friction
+    if bf is None:
+        raise ParameterError(f"bushing bench: {robot.name} has no [bushing_friction] "
+                             "parameters (Table 5.3's coefficients of eq. (5.13)); use a set "
+                             "that has, e.g. gear_joint_bench")
     r = float(robot.routing.coupling[0, 0])
     dt = 1.0 / rate
     qs, vs = [np.zeros(int(dwell * rate))], [np.zeros(int(dwell * rate))]

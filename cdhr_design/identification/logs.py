@@ -86,10 +86,17 @@ def read_log(path: str | Path, required: dict[str, str], *,
                                f"{', '.join(header) or 'nothing'}"
                                + ("" if name in mapping else f"; map another header with "
                                   f"--column {name}=HEADER"))
+            if header.count(want) > 1:
+                where = [k + 1 for k, h in enumerate(header) if h == want]
+                raise LogError(f"{path}: column {want!r} appears {len(where)} times in the "
+                               f"header (columns {', '.join(map(str, where))}); which one "
+                               "is meant is ambiguous")
             index[name] = header.index(want)
         cols = sorted(set(index.values()))
         try:
-            data = np.loadtxt(fh, delimiter=",", usecols=cols, ndmin=2, dtype=float)
+            # comments=None: a cell "5#7" is an error, not the number 5 and a comment
+            data = np.loadtxt(fh, delimiter=",", usecols=cols, ndmin=2, dtype=float,
+                              comments=None)
         except ValueError:
             fh.seek(0)
             fh.readline()

@@ -82,6 +82,13 @@ CASES = {
                             ["time_s", "row 41", "not strictly increasing"]),
     "too short": (lambda ls: ls[:6], ["5 data rows"]),
     "single set point": (lambda ls: ls[:150], ["set point", "at least 3"]),
+    # silently wrong before: '#' read as a comment (5#7 -> 5), the first of two columns
+    "hash in a cell": (lambda ls: ls[:20] + [ls[20].split(",")[0] + ",5#7," +
+                                             ls[20].split(",")[2]] + ls[21:],
+                       ["speed_rad_s", "row 21", "not a number", "5#7"]),
+    "duplicated header": (lambda ls: [ls[0] + ",torque_Nm"] +
+                          [line + "," + line.split(",")[2] for line in ls[1:]],
+                          ["torque_Nm", "appears 2 times", "columns 3, 4"]),
 }
 
 
