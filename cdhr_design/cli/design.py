@@ -194,6 +194,9 @@ def cmd_pulley(args) -> int:
               f"{', '.join(f'{v:.4g}' for v in pose)} rad")
     else:
         source = args.example or args.spec
+        if args.example and args.spec:
+            raise ParameterError(f"pulley design: give SPEC.toml ({args.spec}) or --example "
+                                 f"{args.example}, not both")
         if source is None:
             raise ParameterError("pulley design: give SPEC.toml or --example pendulum|generic")
         report = pl.design_pulleys(pl.load_spec(source))

@@ -47,6 +47,11 @@ STANDARD_GRAVITY = 9.80665
 _TORQUE_KINDS = ("pendulum", "generic", "samples")
 
 
+#: size limits of a design, refused before anything is allocated
+MAX_GRID = 5001
+MAX_PROFILE = 200_001
+
+
 @dataclass(frozen=True)
 class DesiredTorque:
     """Desired joint torque ``tau_d(theta)`` [N m] over the range of motion.
@@ -546,8 +551,14 @@ def _validate(spec: PulleySpec) -> None:
     if spec.n_grid < spec.order + 3:
         fail("[pulley] n_grid", f"must be at least order + 3 = {spec.order + 3}, got "
              f"{spec.n_grid}")
+    if spec.n_grid > MAX_GRID:
+        fail("[pulley] n_grid", f"at most {MAX_GRID} grid points (a convex program of that "
+             f"size takes minutes; 251 reproduces the tables), got {spec.n_grid}")
     if spec.n_profile < 16:
         fail("[pulley] n_profile", f"must be at least 16, got {spec.n_profile}")
+    if spec.n_profile > MAX_PROFILE:
+        fail("[pulley] n_profile", f"at most {MAX_PROFILE} profile points (an STL of "
+             f"that many is already finer than any printer), got {spec.n_profile}")
     if spec.min_moment_arm is not None and not 0 < spec.min_moment_arm < spec.insertion_length:
         fail("[pulley] min_moment_arm_m", "must lie in (0, insertion_length_m)")
     if spec.max_error is not None and not spec.max_error > 0:

@@ -75,6 +75,7 @@ def _bad(tmp_path, old: str, new: str):
     ("order = 5", "order = 0", "order"),
     ("order = 5", "order = 'five'", "order"),
     ("n_grid = 251", "n_grid = 5", "n_grid"),
+    ("n_grid = 251", "n_grid = 2000000", "at most 5001 grid points"),   # before allocating
     ("a_Nm = 147.1", "a_Nm = 'big'", "a_Nm"),
     ("a_Nm = 147.1", "a_N = 147.1", "a_N"),
     ("c_Nm = 84.4", "", "c_Nm"),

@@ -418,3 +418,18 @@ def test_docstring_examples(module):
 
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted > 0
+
+
+def test_an_absurd_plan_size_is_refused_before_allocating(tmp_path):
+    from cdhr_design.trajectory import ScenarioError, load_scenario, plan_kinematic
+    from cdhr_design.trajectory.ik.planner import MAX_STEPS
+
+    src = Path(__file__).resolve().parents[2] / "cdhr_design" / "trajectory" / "data" / \
+        "manhole_inspection.toml"
+    text = src.read_text(encoding="utf-8").replace("accel_m_s2 = 0.05", "accel_m_s2 = 1e-12")
+    path = tmp_path / "slow.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ScenarioError) as info:
+        plan_kinematic(load_scenario(path), dt=0.01)
+    msg = str(info.value)
+    assert f"{MAX_STEPS:.0e}" in msg and "accel_m_s2" in msg and "\n" not in msg

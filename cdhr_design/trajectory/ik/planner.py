@@ -172,6 +172,11 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
     return rows, vel, keys
 
 
+#: most IK steps a plan may take (about 1 GB of histories for a 6-joint arm), refused
+#: before anything is allocated
+MAX_STEPS = 1_000_000
+
+
 def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
                    dt: float = 0.01, gains: IKGains | None = None,
                    method: str = "recursive", settle: float = 1.0,
@@ -241,7 +246,13 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     q_hi = scenario.q_max - gains.limit_margin
     qd_l = np.minimum(gains.qd_l, scenario.qd_max)
     q_mid = 0.5 * (scenario.q_min + scenario.q_max)
-    n_steps = int(math.ceil((scenario.duration + settle) / dt))
+    steps = (scenario.duration + settle) / dt
+    if not steps <= MAX_STEPS:                      # also catches inf and nan
+        raise ScenarioError(
+            f"scenario {scenario.name!r}: {scenario.duration:.4g} s of path at dt = {dt:g} s "
+            f"is {steps:.3g} IK steps, more than the {MAX_STEPS:.0e} a plan may have (raise "
+            "[scenario] speed_m_s or accel_m_s2, or dt)")
+    n_steps = int(math.ceil(steps))
     t = np.arange(n_steps + 1) * dt
     p_ref, v_ref = scenario.path(t)
     names = [o.name for o in scenario.obstacles] + [p.name for p in scenario.planes]
