@@ -10,16 +10,18 @@ default ACL of the folder); a file that already exists keeps its permission bits
 
 from __future__ import annotations
 
+import contextvars
 import os
 import secrets
 import stat
 from collections.abc import Mapping
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError
 
 __all__ = ["FIGURE_SUFFIXES", "atomic_write", "atomic_write_bytes", "atomic_write_text",
-           "check_output", "new_directory", "read_text"]
+           "check_output", "new_directory", "read_text", "staged_outputs"]
 
 #: file types a figure can be written as (what matplotlib's Agg, PDF and SVG backends write)
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -143,6 +145,11 @@ def atomic_write(files: Mapping[str | Path, str | bytes], *, encoding: str = "ut
     """
     targets = [(Path(p), data.encode(encoding) if isinstance(data, str) else bytes(data))
                for p, data in files.items()]
+    stage = _STAGE.get()
+    if stage is not None:                       # inside staged_outputs(): held until its end
+        for path, data in targets:
+            stage[path.absolute()] = data
+        return tuple(p for p, _ in targets)
     temps: list[tuple[Path, Path]] = []
     try:
         for path, data in targets:
@@ -156,6 +163,40 @@ def atomic_write(files: Mapping[str | Path, str | bytes], *, encoding: str = "ut
         for tmp, _ in temps:
             tmp.unlink(missing_ok=True)
     return tuple(p for p, _ in targets)
+
+
+#: the files held by the innermost :func:`staged_outputs` (None outside one)
+_STAGE: contextvars.ContextVar[dict[Path, bytes] | None] = contextvars.ContextVar(
+    "cdhr_staged_outputs", default=None)
+
+
+@contextmanager
+def staged_outputs():
+    """Hold every write of :func:`atomic_write` (and so of every output of the package:
+    JSON, CSV, TOML, STL, DXF, figures) until the block ends, then write them all
+    together, all or nothing. If the block raises -- a failed step, a refused input,
+    Ctrl-C -- nothing is written, so a command never leaves a partial set of outputs or
+    replaces an earlier good file before it fails. The CLI runs each command inside one.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with staged_outputs():
+    ...     _ = atomic_write_text(d / "a.txt", "one")
+    ...     (d / "a.txt").exists()
+    False
+    >>> (d / "a.txt").read_text()
+    'one'
+    """
+    files: dict[Path, bytes] = {}
+    token = _STAGE.set(files)
+    try:
+        yield files
+    finally:
+        _STAGE.reset(token)
+    if files:
+        atomic_write(files)
 
 
 def atomic_write_text(path: str | Path, text: str, *, encoding: str = "utf-8") -> Path:

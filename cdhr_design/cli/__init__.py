@@ -12,7 +12,7 @@ import os
 import sys
 
 from ..errors import exit_code
-from ..fileio import check_output
+from ..fileio import check_output, staged_outputs
 from .parser import build_parser
 from .values import join_negative_values
 
@@ -28,6 +28,10 @@ def main(argv: list[str] | None = None) -> int:
     and its result does not meet the requirements; 4 no model can be built from valid
     inputs (:class:`~cdhr_design.errors.ModelError`); 130 interrupted (Ctrl-C). Anything
     else is a bug and keeps its traceback.
+
+    Output targets are checked before the command runs, and its files are written
+    together when it ends (:func:`cdhr_design.fileio.staged_outputs`): a command that
+    fails or is interrupted writes nothing.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(join_negative_values(argv))
@@ -41,7 +45,11 @@ def main(argv: list[str] | None = None) -> int:
             if value is not None:               # before minutes of work, not after
                 check_output(value, "--" + attr.replace("_", "-"), kind=kind,
                              suffixes=suffixes)
-        return args.func(args)
+        if not getattr(args, "staged", True):    # report: writes its own fresh directory
+            return args.func(args)
+        with staged_outputs():                  # every output at the end, all or none
+            code = args.func(args)
+        return code
     except KeyboardInterrupt:
         print("cdhr: interrupted", file=sys.stderr)
         return 130

@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--robot", default="planar6_ansaldo", help="built-in name or TOML file")
     pr.add_argument("--out", default="report", help="output directory (default ./report)")
     pr.add_argument("--fast", action="store_true", help="shorter run (for tests)")
-    pr.set_defaults(func=basic.cmd_report, outputs=outputs(("out", "dir", ())))
+    pr.set_defaults(func=basic.cmd_report, outputs=outputs(("out", "dir", ())), staged=False)
     ps = sub.add_parser("simulate-bench", help="simulated test-bench log with known truth")
     ps.add_argument("kind", choices=["cable", "harmonic", "bushing", "cable-cyclic",
                                      "cable-ringdown", "cable-lur"],

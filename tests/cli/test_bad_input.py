@@ -109,3 +109,30 @@ def test_a_full_disk_is_one_line_exit_1():
     assert proc.returncode == 1
     assert proc.stderr.strip().splitlines() == [
         "cdhr: error: cannot write the output: No space left on device"]
+
+
+@pytest.mark.parametrize("interrupt", [KeyboardInterrupt, RuntimeError])
+def test_a_command_that_stops_half_way_writes_nothing(tmp_path, monkeypatch, capsys,
+                                                      interrupt):
+    """pulley design writes STL, then the figure, then JSON: stopped at the figure (Ctrl-C
+    or a failure), neither the STL nor the JSON appears and an earlier JSON stays."""
+    import cdhr_design.plotting.pulley as plotting_pulley
+
+    earlier = tmp_path / "p.json"
+    earlier.write_text("earlier good result")
+
+    def stop(*_a, **_k):
+        raise interrupt("stopped while drawing")
+
+    monkeypatch.setattr(plotting_pulley, "plot_torque", stop)
+    argv = ["pulley", "design", "--example", "pendulum", "--method", "analytic",
+            "--stl", str(tmp_path / "p.stl"), "--plot", str(tmp_path / "p.png"),
+            "--json", str(earlier)]
+    if interrupt is KeyboardInterrupt:
+        assert main(argv) == 130
+        assert "interrupted" in capsys.readouterr().err
+    else:
+        with pytest.raises(RuntimeError):
+            main(argv)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json"]
+    assert earlier.read_text() == "earlier good result"
