@@ -136,3 +136,99 @@ def test_a_command_that_stops_half_way_writes_nothing(tmp_path, monkeypatch, cap
             main(argv)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json"]
     assert earlier.read_text() == "earlier good result"
+
+
+def _bad_robot_files(folder: Path) -> dict[str, tuple[Path, str]]:
+    """Robot files of the 'recursive', 'overflow', 'nesting' and 'encoding' classes:
+    name -> (file, words the one-line message must hold)."""
+    from cdhr_design import params
+
+    text = params.resolve("two_link_rig").read_text(encoding="utf-8")
+    material = next(line for line in text.splitlines() if line.startswith("cable_material"))
+    files = {}
+    rec = folder / "recursive.toml"
+    rec.write_text(text.replace(material, f'cable_material = "{rec}"', 1), encoding="utf-8")
+    files["recursive"] = (rec, "names this robot file itself")
+    over = folder / "overflow.toml"
+    over.write_text(text.replace("mass_kg = [", "mass_kg = [1e300, ", 1)
+                    .replace("mass_kg = [1e300, ", "mass_kg = [1e300, 1.0] #", 1),
+                    encoding="utf-8")
+    files["overflow"] = (over, "mass_kg")
+    deep = folder / "deep.toml"
+    deep.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n", encoding="utf-8")
+    files["nesting"] = (deep, "nested")
+    latin = folder / "latin1.toml"
+    latin.write_bytes(("# K\N{DEGREE SIGN}\n" + text).encode("latin-1", errors="replace"))
+    files["encoding"] = (latin, "not UTF-8")
+    return files
+
+
+#: every command that loads a robot parameter set, with the flag that names it
+ROBOT_COMMANDS = [
+    ["report", "--fast", "--robot"],
+    ["synth", "inner", "--robot"],
+    ["synth", "arm", "--robot"],
+    ["validate", "--robot"],
+    ["robustness", "--samples", "2", "--robot"],
+    ["pulley", "design", "--joint", "2", "--robot"],
+    ["simulate-bench", "bushing", "--out", "b.csv", "--robot"],
+]
+
+
+@pytest.mark.parametrize("kind", ["recursive", "overflow", "nesting", "encoding"])
+@pytest.mark.parametrize("command", ROBOT_COMMANDS, ids=lambda c: " ".join(c[:2]))
+def test_every_robot_command_refuses_each_bad_robot_file(command, kind, tmp_path,
+                                                         monkeypatch, capsys):
+    files = _bad_robot_files(tmp_path)
+    path, words = files[kind]
+    monkeypatch.chdir(tmp_path)
+    before = _tree(tmp_path)
+    argv = [*command, str(path)]
+    if command[0] == "report":
+        argv += ["--out", str(tmp_path / "report")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and words in err, err
+    assert _tree(tmp_path) == before
+
+
+try:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+except ImportError:                                  # pragma: no cover - [test] has it
+    given = None
+
+if given is not None:
+    from cdhr_design.cli.values import nonnegative_int, positive_float, positive_int
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.floats(allow_nan=True, allow_infinity=True))
+    def test_positive_float_flags_take_exactly_the_finite_positive_numbers(x):
+        import argparse
+        import math
+
+        try:
+            value = positive_float(repr(x))
+        except argparse.ArgumentTypeError as exc:
+            assert not (math.isfinite(x) and x > 0), exc
+            assert "\n" not in str(exc)
+        else:
+            assert math.isfinite(x) and x > 0 and value == x
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.one_of(st.integers(-10**6, 10**6), st.text(max_size=8)))
+    def test_integer_flags_take_exactly_their_range(v):
+        import argparse
+
+        for parse, low in ((positive_int, 1), (nonnegative_int, 0)):
+            try:
+                value = parse(str(v))
+            except argparse.ArgumentTypeError:
+                ok = False
+                try:
+                    ok = int(str(v)) >= low
+                except ValueError:
+                    pass
+                assert not ok
+            else:
+                assert value == int(str(v)) >= low
