@@ -12,9 +12,9 @@ import os
 import sys
 
 from ..errors import exit_code
-from ..fileio import check_output, staged_outputs
+from ..fileio import staged_outputs
 from .parser import build_parser
-from .values import join_negative_values
+from .values import check_target, join_negative_values
 
 __all__ = ["build_parser", "exit_code", "main"]
 
@@ -43,8 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         for attr, kind, suffixes in getattr(args, "outputs", ()):
             value = getattr(args, attr, None)
             if value is not None:               # before minutes of work, not after
-                check_output(value, "--" + attr.replace("_", "-"), kind=kind,
-                             suffixes=suffixes)
+                check_target(value, "--" + attr.replace("_", "-"), kind, suffixes)
         if not getattr(args, "staged", True):    # report: writes its own fresh directory
             return args.func(args)
         with staged_outputs():                  # every output at the end, all or none

@@ -173,6 +173,9 @@ def cmd_identify(args) -> int:
         result.to_json(args.json)
         print(f"wrote {args.json}")
     if args.plot:
-        result.plot(args.plot)
-        print(f"wrote {args.plot}")
+        from .values import figure_path
+
+        path = figure_path(args.plot, f"fit_{args.kind.replace('-', '_')}.png")
+        result.plot(path)
+        print(f"wrote {path}")
     return 0

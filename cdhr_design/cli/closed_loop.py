@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import sys
 
+from .values import figure_path
+
 
 def parse_trajectory(spec: str | None, n: int):
     """``Q0:Q1:VMAX:AMAX`` (rad, rad, rad/s, rad/s^2, the same move for every joint) or the
@@ -66,7 +68,6 @@ def design_from_args(args):
 def write_outputs(args, result, figure: str, extra: dict | None = None) -> None:
     """``--json`` (the result's to_dict, updated with ``extra``) and ``--plot DIR`` (its
     figure) of validate and robustness."""
-    from pathlib import Path
 
     from ..synthesis.export import write_json
 
@@ -74,7 +75,7 @@ def write_outputs(args, result, figure: str, extra: dict | None = None) -> None:
         write_json(args.json, {**result.to_dict(), **(extra or {})})
         print(f"wrote {args.json}")
     if args.plot:
-        path = Path(args.plot) / figure
+        path = figure_path(args.plot, figure)
         result.plot(path)
         print(f"wrote {path}")
 

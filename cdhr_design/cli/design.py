@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 
 from .closed_loop import parse_trajectory
+from .values import figure_path
 
 
 def cmd_synth_arm(args) -> int:
@@ -224,8 +225,9 @@ def cmd_pulley(args) -> int:
     if args.plot:
         from ..plotting.pulley import plot_torque
 
-        plot_torque(report, args.plot)
-        print(f"wrote {args.plot}")
+        path = figure_path(args.plot, "pulley_torque.png")
+        plot_torque(report, path)
+        print(f"wrote {path}")
     if args.json:
         report.to_json(args.json)
         print(f"wrote {args.json}")

@@ -6,7 +6,6 @@ import argparse
 
 from . import basic, closed_loop, design
 from .values import (
-    FIGURES,
     OneLineParser,
     nonnegative_float,
     nonnegative_int,
@@ -17,7 +16,8 @@ from .values import (
 
 
 def add_design_args(p) -> None:
-    p.add_argument("--robot", default="two_link_rig")
+    p.add_argument("--robot", default="two_link_rig",
+                   help="robot parameter set, built-in name or TOML file")
     p.add_argument("--controllers", nargs="*", help="inner-loop JSON files from 'cdhr synth "
                    "inner --out' (or directories of them); default: synthesise them")
     p.add_argument("--outer-gains", nargs=2, type=positive_float, metavar=("KP", "KD"),
@@ -28,8 +28,10 @@ def add_design_args(p) -> None:
                    " or joint space (N m/rad, N m s/rad)")
     p.add_argument("--rate", type=positive_float, default=200.0,
                    help="controller rate [Hz] (default 200)")
-    p.add_argument("--no-gravity-compensation", action="store_true")
-    p.add_argument("--no-friction-feedforward", action="store_true")
+    p.add_argument("--no-gravity-compensation", action="store_true",
+                   help="leave g(q) out of the outer law eq. (3.16)")
+    p.add_argument("--no-friction-feedforward", action="store_true",
+                   help="leave the screw-nut friction eq. (2.22) out of the feed-forward")
     p.add_argument("--inner-gain", type=positive_float, default=1.0,
                    help="multiply every inner controller's gain (robustness checks)")
     p.add_argument("--trajectory", help="Q0:Q1:VMAX:AMAX for every joint (default: the "
@@ -82,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "whose material) the creep parameters come from and the result goes into")
     pi.add_argument("logs", nargs="+", help="CSV logs")
     pi.add_argument("--out", help="write the identified parameter set (TOML)")
-    pi.add_argument("--plot", help="write the fit figure (PNG)")
+    pi.add_argument("--plot", help="the fit figure: a folder to write it into, or "
+                   "the figure file (.png, .pdf, .svg)")
     pi.add_argument("--json", help="write the fit as JSON")
     pi.add_argument("--column", action="append", metavar="NAME=HEADER",
                     help="map a column name to the log's header (repeatable)")
@@ -91,12 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parameter set the identified values go into (and the motor "
                          "damping for the harmonic fit)")
     pi.set_defaults(func=basic.cmd_identify, outputs=outputs(
-        ("out", "file", ()), ("plot", "file", FIGURES), ("json", "file", ())))
+        ("out", "file", ()), ("plot", "figure", ()), ("json", "file", ())))
     py = sub.add_parser("synth", help="controller synthesis: one joint's inner H-infinity "
                         "loop (inner), the whole arm's (arm), a generalised plant (hinf)")
     py.add_argument("what", choices=["inner", "arm", "hinf"])
     py.add_argument("plant", nargs="?", help="synth hinf: generalised plant .npz")
-    py.add_argument("--robot", default="planar6_ansaldo")
+    py.add_argument("--robot", default="planar6_ansaldo",
+                    help="robot parameter set, built-in name or TOML file")
     py.add_argument("--joint", type=positive_int, default=None,
                     help="joint number, 1..n (default 5)")
     py.add_argument("--requirements", help="TOML with a [requirements] table (Table 3.1)")
@@ -105,10 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "B.5-B.10 (default derived)")
     py.add_argument("--rate", type=positive_float, default=None,
                     help="controller rate [Hz] (default 200)")
-    py.add_argument("--method", choices=["tustin", "zoh"], default="tustin")
+    py.add_argument("--method", choices=["tustin", "zoh"], default="tustin",
+                    help="discretisation of the exported controller")
     py.add_argument("--out", help="controller JSON")
     py.add_argument("--c-header", help="C header with the discrete controller")
-    py.add_argument("--plot", help="directory for the figures")
+    py.add_argument("--plot", help="folder for the figures")
     py.add_argument("--path", choices=["auto", "lmi", "riccati"], default="auto",
                     help="synth hinf: LMI, certified Riccati, or both and the better "
                          "verified (default)")
@@ -135,12 +140,14 @@ def build_parser() -> argparse.ArgumentParser:
     py.add_argument("--ncon", type=positive_int, default=1,
                     help="synth hinf: control inputs (the last columns of B; default 1)")
     py.set_defaults(func=design.cmd_synth, outputs=outputs(
-        ("out", "file", ()), ("c_header", "file", ()), ("plot", "dir", ())))
+        ("out", "file", ()), ("c_header", "file", ()), ("plot", "figures", ())))
     pp2 = sub.add_parser("pulley", help="gravity-compensating non-circular pulleys")
     pp2.add_argument("action", choices=["design"])
     pp2.add_argument("spec", nargs="?", help="pulley spec TOML")
-    pp2.add_argument("--example", choices=["pendulum", "generic"])
-    pp2.add_argument("--robot", default="planar6_ansaldo")
+    pp2.add_argument("--example", choices=["pendulum", "generic"],
+                     help="a built-in spec: Table 4.1 (pendulum) or 4.3 (generic)")
+    pp2.add_argument("--robot", default="planar6_ansaldo",
+                     help="with --joint: robot parameter set, built-in name or TOML file")
     pp2.add_argument("--joint", dest="robot_joint", type=positive_int,
                      help="design for the gravity torque of this joint of --robot")
     pp2.add_argument("--pose", help="comma-separated angles of all joints [rad] "
@@ -149,11 +156,12 @@ def build_parser() -> argparse.ArgumentParser:
                      default="refined", help="design to export")
     pp2.add_argument("--stl", help="STL file (mm); _1, _2 appended for a pair")
     pp2.add_argument("--dxf", help="DXF file; _1, _2 appended for a pair")
-    pp2.add_argument("--plot", help="torque figure (PNG)")
+    pp2.add_argument("--plot", help="the torque figure: a folder to write it into, or "
+                    "the figure file (.png, .pdf, .svg)")
     pp2.add_argument("--json", help="all designs as JSON (summary, verification, profiles "
                      "at 101 points)")
     pp2.set_defaults(func=design.cmd_pulley, outputs=outputs(
-        ("stl", "file", (".stl",)), ("dxf", "file", (".dxf",)), ("plot", "file", FIGURES),
+        ("stl", "file", (".stl",)), ("dxf", "file", (".dxf",)), ("plot", "figure", ()),
         ("json", "file", ())))
     pv = sub.add_parser("validate", help="closed-loop validation of a cascade design on the "
                         "nonlinear model (exit 0 only if every requirement passes)")
@@ -165,23 +173,27 @@ def build_parser() -> argparse.ArgumentParser:
     pv.add_argument("--poses", help="with --modes: also linearise at the poses of this CSV "
                     "(header q1,...,qn, radians, one pose per row)")
     pv.add_argument("--json", help="metrics and verdict as JSON")
-    pv.add_argument("--plot", help="directory for the figure")
+    pv.add_argument("--plot", help="the tracking figure: a folder to write it into, or "
+                   "the figure file (.png, .pdf, .svg)")
     pv.set_defaults(func=closed_loop.cmd_validate, outputs=outputs(
-        ("json", "file", ()), ("plot", "dir", ())))
+        ("json", "file", ()), ("plot", "figure", ())))
     pb = sub.add_parser("robustness", help="Monte-Carlo validation over the parameter "
                         "uncertainty (Table A.2 bounds), local process pool or Dask")
     add_design_args(pb)
     pb.add_argument("--samples", type=positive_int, default=20, help="number of sampled plants")
-    pb.add_argument("--executor", choices=["local", "dask", "serial"], default="local")
+    pb.add_argument("--executor", choices=["local", "dask", "serial"], default="local",
+                    help="where the samples run: a local process pool, a Dask cluster, "
+                    "or in this process")
     pb.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786)")
     pb.add_argument("--workers", type=positive_int, help="local worker processes (default: cores)")
     pb.add_argument("--compile", choices=["auto", "yes", "no"], default="auto",
                     help="JIT-compile the closed-loop run once per worker (auto: from 40 "
                     "samples, if gcc is there)")
     pb.add_argument("--json", help="summary as JSON")
-    pb.add_argument("--plot", help="directory for the histograms")
+    pb.add_argument("--plot", help="the histograms: a folder to write it into, or "
+                   "the figure file (.png, .pdf, .svg)")
     pb.set_defaults(func=closed_loop.cmd_robustness, outputs=outputs(
-        ("json", "file", ()), ("plot", "dir", ())))
+        ("json", "file", ()), ("plot", "figure", ())))
     pn = sub.add_parser("plan", help="inspection trajectory: task-priority IK through a "
                         "scenario, optionally an optimal-control refinement")
     pn.add_argument("scenario", nargs="?", help="scenario TOML")
@@ -206,9 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "command on the planned path)")
     pn.add_argument("--out", help="joint trajectory CSV")
     pn.add_argument("--json", help="plan summary JSON")
-    pn.add_argument("--plot", help="directory for the figures")
+    pn.add_argument("--plot", help="folder for the figures")
     pn.set_defaults(func=closed_loop.cmd_plan, outputs=outputs(
-        ("out", "file", ()), ("json", "file", ()), ("plot", "dir", ())))
+        ("out", "file", ()), ("json", "file", ()), ("plot", "figures", ())))
     pc = sub.add_parser("cache", help="the compile cache of CasADi functions "
                                       "(~/.cache/cdhr_design, or $CDHR_CACHE_DIR)")
     pc.add_argument("action", choices=["info", "clear"])

@@ -65,11 +65,28 @@ def nonnegative_int(text: str) -> int:
 
 class OneLineParser(argparse.ArgumentParser):
     """An argument parser whose errors are one line, ``cdhr COMMAND: error: ...``, exit
-    2 (argparse prints the usage block first; ``--help`` still shows it)."""
+    2 (argparse prints the usage block first; ``--help`` still shows it), and whose help
+    shows every flag's default."""
+
+    def __init__(self, *args, **kw):
+        kw.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kw)
 
     def error(self, message: str):
         print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
         sys.exit(2)
+
+
+class _Help(argparse.HelpFormatter):
+    """argparse's help with ``(default: X)`` appended where a flag has a default that the
+    help text does not already state."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (action.default not in (None, False, argparse.SUPPRESS) and "default" not in text
+                and action.option_strings):
+            text += " (default: %(default)s)"
+        return text
 
 
 #: flags whose value may start with a minus sign (a negative angle): ``--pose -1.57,0``
@@ -103,7 +120,40 @@ FIGURES = (".png", ".pdf", ".svg")
 
 
 def outputs(*targets: tuple[str, str, tuple[str, ...]]) -> tuple:
-    """Output targets of a command for ``set_defaults(outputs=...)``: (attribute, "file"
-    or "dir", accepted suffixes); the CLI checks each given one before the command runs
-    (:func:`cdhr_design.fileio.check_output`)."""
+    """Output targets of a command for ``set_defaults(outputs=...)``: (attribute, kind,
+    accepted suffixes); the CLI checks each given one before the command runs
+    (:func:`check_target`). Kinds: ``"file"``, ``"dir"``, and for ``--plot``
+    ``"figure"`` (a command with one figure: a figure file, or a folder it is written
+    into) and ``"figures"`` (several figures: a folder)."""
     return tuple(targets)
+
+
+def check_target(value: str, flag: str, kind: str, suffixes: tuple[str, ...]):
+    """Check one output target before the command runs (one line naming the flag)."""
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..fileio import check_output
+
+    if kind in ("figure", "figures"):
+        suffix = Path(value).suffix.lower()
+        if suffix in FIGURES:
+            if kind == "figures":
+                raise InputError(f"{flag} {value}: this command writes several figures; "
+                                 "give a folder")
+            return check_output(value, flag, kind="file", suffixes=FIGURES)
+        if suffix:
+            raise InputError(f"{flag} {value}: expected a folder or a figure file ending "
+                             f"in {', '.join(FIGURES)}")
+        return check_output(value, flag, kind="dir")
+    return check_output(value, flag, kind=kind, suffixes=suffixes)
+
+
+def figure_path(value: str, name: str):
+    """Where a command's one figure goes for ``--plot VALUE``: VALUE itself when it names
+    a figure file (.png, .pdf, .svg), else the file ``name`` in the folder VALUE -- the
+    same rule in every command."""
+    from pathlib import Path
+
+    p = Path(value)
+    return p if p.suffix.lower() in FIGURES else p / name

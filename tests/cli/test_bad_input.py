@@ -63,7 +63,9 @@ def test_output_targets_are_checked_before_any_work(tmp_path, capsys):
     cases = [
         (["validate", "--json", str(tmp_path / "missing" / "v.json")], "--json", "folder"),
         (["validate", "--json", str(folder)], "--json", "is a directory"),
-        (["validate", "--plot", str(keep)], "--plot", "is a file"),
+        (["validate", "--plot", str(keep)], "--plot", "a folder or a figure file"),
+        (["plan", "--example", "manhole_inspection", "--plot", str(tmp_path / "f.png")],
+         "--plot", "several figures; give a folder"),
         (["identify", "harmonic", "x.csv", "--plot", str(tmp_path / "fit.xyz")], "--plot",
          ".png, .pdf, .svg"),
         (["pulley", "design", "--example", "pendulum", "--stl", str(tmp_path / "p.obj")],
@@ -79,6 +81,13 @@ def test_output_targets_are_checked_before_any_work(tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1, err
         assert flag in err and message in err, err
     assert _tree(tmp_path) == before
+
+
+def test_plot_means_the_same_in_every_command():
+    from cdhr_design.cli.values import figure_path
+
+    assert figure_path("figs", "fit.png") == Path("figs") / "fit.png"
+    assert figure_path("mine.PDF", "fit.png") == Path("mine.PDF")
 
 
 def test_a_negative_first_angle_is_a_value_not_a_flag():
