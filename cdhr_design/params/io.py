@@ -84,27 +84,30 @@ def resolve(name_or_path: str | Path) -> Path:
     return path
 
 
-def read_toml(path: Path) -> dict[str, Any]:
-    """Parse a TOML file, turning syntax errors into a one-line ParameterError."""
+def read_toml(path: Path, error: type[ParameterError] | None = None) -> dict[str, Any]:
+    """Parse a TOML file (UTF-8, at most :data:`MAX_TOML_BYTES`, nested at most
+    :data:`MAX_DEPTH` deep), turning every problem into a one-line ``error`` (a
+    :class:`ParameterError` subclass; ParameterError itself by default) naming the file."""
+    error = error or ParameterError
     try:
         size = Path(path).stat().st_size
     except OSError:
         size = 0                                    # read_text names the problem
     if size > MAX_TOML_BYTES:
-        raise ParameterError(f"{path}: {size / 1e6:.1f} MB is too large for a parameter "
-                             f"file (at most {MAX_TOML_BYTES / 1e6:g} MB)")
-    text = read_text(path, ParameterError, "TOML")
+        raise error(f"{path}: {size / 1e6:.1f} MB is too large for a parameter file (at "
+                    f"most {MAX_TOML_BYTES / 1e6:g} MB)")
+    text = read_text(path, error, "TOML")
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        raise error(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise ParameterError(f"{path}: not a parameter file: nested deeper than the parser "
-                             "can follow") from None
+        raise error(f"{path}: not a parameter file: nested deeper than the parser can "
+                    "follow") from None
     depth = _depth(doc)
     if depth > MAX_DEPTH:
-        raise ParameterError(f"{path}: tables or arrays nested more than {MAX_DEPTH} deep "
-                             "(not a parameter file)")
+        raise error(f"{path}: tables or arrays nested more than {MAX_DEPTH} deep (not a "
+                    "parameter file)")
     return doc
 
 

@@ -303,14 +303,9 @@ def load_spec(path_or_name: str | Path) -> PulleySpec:
     if not path.exists():
         raise PulleySpecError(f"{text}: no such spec file and not a built-in example "
                               f"(built-in: {', '.join(builtin_spec_names())})")
-    from ..fileio import read_text
+    from ..params.io import read_toml
 
-    text = read_text(path, PulleySpecError, "TOML")
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise PulleySpecError(f"{path}: not valid TOML: {exc}") from None
-    return spec_from_dict(doc, origin=str(path))
+    return spec_from_dict(read_toml(path, PulleySpecError), origin=str(path))
 
 
 def spec_from_dict(doc: dict[str, Any], origin: str = "<spec>") -> PulleySpec:
@@ -474,16 +469,26 @@ def _convert(value: Any, quantity: str, factor: float, origin: str, section: str
     if quantity.endswith("_list"):
         if not isinstance(value, list) or not value:
             raise PulleySpecError(f"{where}: expected a non-empty list of numbers")
-        return tuple(_number(v, f"{where}[{i}]") * factor for i, v in enumerate(value))
-    return _number(value, where) * factor
+        return tuple(_number(v, f"{where}[{i}]", factor) for i, v in enumerate(value))
+    return _number(value, where, factor)
 
 
-def _number(value: Any, where: str) -> float:
+def _number(value: Any, where: str, factor: float = 1.0) -> float:
+    """``value * factor`` (the SI value), refused unless finite and, when not zero, of a
+    magnitude a physical quantity can have (as the parameter files,
+    :data:`cdhr_design.params.io.MAGNITUDE_MIN` .. ``MAGNITUDE_MAX``)."""
+    from ..params.io import MAGNITUDE_MAX, MAGNITUDE_MIN
+
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise PulleySpecError(f"{where}: expected a number, got {value!r}")
     if not math.isfinite(value):
         raise PulleySpecError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
+    si = float(value) * factor
+    if not math.isfinite(si) or (si != 0 and not MAGNITUDE_MIN <= abs(si) <= MAGNITUDE_MAX):
+        raise PulleySpecError(f"{where}: {value!r} is outside the range a physical quantity "
+                              f"can have (|value| between {MAGNITUDE_MIN:g} and "
+                              f"{MAGNITUDE_MAX:g} in SI units, or 0)")
+    return si
 
 
 def _read_torque(raw: Any, origin: str) -> DesiredTorque:

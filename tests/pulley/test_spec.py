@@ -76,6 +76,8 @@ def _bad(tmp_path, old: str, new: str):
     ("order = 5", "order = 'five'", "order"),
     ("n_grid = 251", "n_grid = 5", "n_grid"),
     ("n_grid = 251", "n_grid = 2000000", "at most 5001 grid points"),   # before allocating
+    ("stiffness_N_m = 30e3", "stiffness_N_m = 1e306", "outside the range"),   # overflow
+    ("insertion_length_m = 0.25", "insertion_length_m = 1e200", "outside the range"),
     ("a_Nm = 147.1", "a_Nm = 'big'", "a_Nm"),
     ("a_Nm = 147.1", "a_N = 147.1", "a_N"),
     ("c_Nm = 84.4", "", "c_Nm"),
