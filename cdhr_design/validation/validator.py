@@ -440,6 +440,11 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
              f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}",
              f"engine: {engine}" + (f" ({substeps} steps per period)" if engine == "rodas3"
                                     else f" (rtol {rtol:g})")) + ((refined,) if refined else ())
+    for c in design.inner:
+        rho = float(np.max(np.abs(np.linalg.eigvals(c.A)))) if c.A.size else 0.0
+        if rho > 1.0 + 1e-9:
+            notes += (f"inner controller of joint {c.joint} ({c.source or 'synthesised'}) is "
+                      f"itself unstable: a pole at |z| = {rho:.6g} > 1",)
     notes += tuple(f"inner controller of joint {c.joint} ({c.source}) was designed for "
                    f"{c.designed_for}, validated on {design.robot.name}"
                    for c in design.inner if c.designed_for
