@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
@@ -146,6 +147,9 @@ def design_for_robot(robot: Any, joint: int, pose: Sequence[float], *,
     """
     name = robot if isinstance(robot, str) else robot.name
     q = [float(a) for a in pose]
+    if not all(math.isfinite(a) for a in q):
+        raise PulleySpecError(f"pose: expected finite joint angles in rad, got "
+                              f"{', '.join(f'{a:g}' for a in q)}")
     if not 1 <= joint <= len(q):
         raise PulleySpecError(f"joint must be in 1..{len(q)}, got {joint}")
     if theta_range is None:

@@ -21,6 +21,11 @@ class TrajectoryError(InputError):
     """A trajectory the robot cannot follow (one line, names the joint and the limit)."""
 
 
+#: longest validation run [s] (hold + move + rest, simulated at the 200 Hz control rate):
+#: the Table 3.2 move takes 34 s
+MAX_DURATION_S = 900.0
+
+
 @dataclass(frozen=True, eq=False)
 class JointTrajectory:
     """Synchronised trapezoidal move ``q0 -> q1``.
@@ -159,6 +164,15 @@ class JointTrajectory:
         if self.n_joints != robot.n_joints:
             raise TrajectoryError(f"trajectory has {self.n_joints} joints, {robot.name} has "
                                   f"{robot.n_joints}")
+        far = np.abs(np.concatenate([self.q0, self.q1]))
+        if np.any(far > 2 * np.pi):
+            raise TrajectoryError(f"trajectory: a joint angle of {far.max():.4g} rad; a "
+                                  "revolute joint of these robots turns less than one turn "
+                                  "(|q| <= 2 pi)")
+        if self.duration > MAX_DURATION_S:
+            raise TrajectoryError(f"trajectory: {self.duration:.4g} s to simulate, more "
+                                  f"than the {MAX_DURATION_S:g} s a validation run may take "
+                                  "(raise vmax and amax or shorten the move)")
         qd = self._vpk / max(self._dist, 1e-300) * np.abs(self.q1 - self.q0)
         w_n = np.asarray(robot.motor.nominal_speed, float) * np.ones(robot.n_joints)
         for q in (self.q0, self.q1, 0.5 * (self.q0 + self.q1)):

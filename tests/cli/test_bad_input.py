@@ -241,3 +241,15 @@ if given is not None:
                 assert not ok
             else:
                 assert value == int(str(v)) >= low
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["pulley", "design", "--robot", "planar6_ansaldo", "--joint", "2", "--pose",
+      "nan,0,0,0,0,0"], "finite joint angles"),
+    (["validate", "--trajectory", "0:100:0.02:0.01"], "2 pi"),
+    (["validate", "--trajectory", "0:0.5:0.0001:0.01"], "a validation run may take"),
+])
+def test_values_that_would_run_for_hours_or_crash_deep_inside(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err, err
