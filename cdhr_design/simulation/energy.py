@@ -96,8 +96,11 @@ def power_balance_check(system: System, x_samples, u_samples, *,
     """
     xs = np.atleast_2d(np.asarray(x_samples, dtype=float))
     us = np.atleast_2d(np.asarray(u_samples, dtype=float)).reshape(len(xs), system.nu)
+    # the power through each port, as a scale (a signal named only ".effort" -- a fixed
+    # end's reaction force -- has no flow partner and is not a port)
     scale_terms = [ca.fabs(ca.dot(system.outputs[k], system.outputs[k[:-7] + ".flow"]))
-                   for k in system.outputs if k.endswith(".effort")]
+                   for k in system.outputs
+                   if k.endswith(".effort") and k[:-7] + ".flow" in system.outputs]
     dh = ca.dot(ca.gradient(system.energy, system.x), system.xdot)
     scale = ca.fmax(ca.fmax(ca.fabs(system.supplied), ca.fabs(system.dissipation)),
                     ca.fabs(dh))

@@ -1,0 +1,305 @@
+"""Explicit state equations of a causal bond graph, as a :class:`System`.
+
+Each bond b carries a symbol for its effort e_b and its flow f_b; the causality says
+which end defines which, so every bond variable gets exactly one defining expression:
+
+- Se: e = u; Sf: f = s u (u the flow out of the source);
+- C (state q): e = phi(q), dq/dt = s f;  I (state p): f = s psi(p), dp/dt = e;
+- R: e = phi_R(s f) (resistance causality) or f = s psi_R(e) (conductance);
+- TF (e1 = n e2, f2 = n f1) and GY (e1 = r f2, e2 = r f1), port flows counted into
+  port 1 and out of port 2;
+- 0-junction: the efforts equal the one imposed, the flow of that bond closes
+  sum s_i f_i = 0; 1-junction: the dual.
+
+Here s = +1 if the bond's half-arrow points into the element, -1 otherwise (the
+element's own flow is s f_b). The definitions are substituted into one another; what
+is left is an algebraic loop (through resistors or free junction bonds), solved
+symbolically when it is linear in the loop variables and refused otherwise.
+
+The System has the states ``"elem.q"`` / ``"elem.p"`` (one per storage element, in the
+graph's order), the inputs named by the sources, the outputs ``"bond.effort"`` and
+``"bond.flow"`` for every bond, the stored energy H, the dissipated power (sum of e f
+over the resistors) and the supplied power (out of the sources).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import casadi as ca
+
+from ...errors import ModelError
+from ..system import System
+from .elements import GY, MGY, MTF, TF, C, I, One, R, Se, Sf, Zero
+
+if TYPE_CHECKING:
+    from .causality import Causality
+    from .graph import BondGraph
+
+__all__ = ["state_equations"]
+
+
+def state_equations(graph: BondGraph, causality: Causality) -> System:
+    """The System of ``graph`` under ``causality`` (see the module docstring).
+
+    Raises
+    ------
+    ModelError
+        If an algebraic loop is nonlinear in its variables (naming the bonds) or a
+        modulation depends on something other than the states and inputs.
+    """
+    rx = causality.effort_to
+    bonds = graph.bonds
+    e = {b.name: ca.SX.sym(f"{b.name}.e", b.size) for b in bonds}
+    f = {b.name: ca.SX.sym(f"{b.name}.f", b.size) for b in bonds}
+    defs: dict[str, ca.SX] = {}     # bond symbol name -> expression
+
+    def define(sym: ca.SX, expr) -> None:
+        expr = ca.SX(expr)
+        if expr.shape != sym.shape:
+            raise ModelError(f"graph {graph.name!r}: bond variable {_key(sym)!r} has size "
+                             f"{sym.numel()} but is given a {expr.shape} expression (a "
+                             "parameter or law of the wrong size)")
+        defs[_key(sym)] = expr
+
+    def size(el) -> int:
+        return graph.bonds_of(el.name)[0].size
+
+    storage = [el for el in graph.elements.values() if isinstance(el, C | I)]
+    x_syms = {el.name: ca.SX.sym(f"{el.name}.{el.state_var}", size(el)) for el in storage}
+    u_syms: dict[str, ca.SX] = {}
+    for el in graph.elements.values():
+        if isinstance(el, Se | Sf):
+            if el.input in u_syms and u_syms[el.input].numel() != size(el):
+                raise ModelError(f"graph {graph.name!r}: input {el.input!r} drives sources "
+                                 "on bonds of different sizes")
+            u_syms.setdefault(el.input, ca.SX.sym(el.input, size(el)))
+    input_names = list(u_syms)
+    signals = {f"{k}.{graph.elements[k].state_var}": v for k, v in x_syms.items()}
+    signals.update(u_syms)
+    xdot: dict[str, ca.SX] = {}
+    supplied, dissipated = ca.SX(0), ca.SX(0)
+
+    for el in graph.elements.values():
+        bl = graph.bonds_of(el.name)
+        n = el.name
+        if isinstance(el, Se | Sf):
+            b = bl[0]
+            s = b.sign(n)
+            if isinstance(el, Se):
+                define(e[b.name], u_syms[el.input])
+            else:
+                define(f[b.name], -s * u_syms[el.input])
+            supplied += -s * ca.dot(e[b.name], f[b.name])
+        elif isinstance(el, C):
+            b = bl[0]
+            define(e[b.name], el.law(x_syms[n]))
+            xdot[n] = b.sign(n) * f[b.name]
+        elif isinstance(el, I):
+            b = bl[0]
+            define(f[b.name], b.sign(n) * el.law(x_syms[n]))
+            xdot[n] = e[b.name]
+        elif isinstance(el, R):
+            b = bl[0]
+            s = b.sign(n)
+            if rx[b.name] == n:       # R receives the effort: conductance
+                define(f[b.name], s * el.flow(e[b.name]))
+            else:
+                define(e[b.name], el.effort(s * f[b.name]))
+            dissipated += s * ca.dot(e[b.name], f[b.name])
+        elif isinstance(el, TF | MTF):
+            _two_port(graph, el, bl, rx, e, f, signals, define)
+        elif isinstance(el, Zero):
+            k = next(b for b in bl if rx[b.name] == n)
+            others = [b for b in bl if b is not k]
+            for b in others:
+                define(e[b.name], e[k.name])
+            define(f[k.name], -k.sign(n) * sum((b.sign(n) * f[b.name] for b in others),
+                                               ca.SX.zeros(k.size)))
+        elif isinstance(el, One):
+            k = next(b for b in bl if rx[b.name] != n)
+            others = [b for b in bl if b is not k]
+            for b in others:
+                define(f[b.name], f[k.name])
+            define(e[k.name], -k.sign(n) * sum((b.sign(n) * e[b.name] for b in others),
+                                               ca.SX.zeros(k.size)))
+
+    syms = [v for b in bonds for v in (e[b.name], f[b.name])]
+    missing = [_key(s) for s in syms if _key(s) not in defs]
+    if missing:   # cannot happen for a causality from assign_causality
+        raise ModelError(f"graph {graph.name!r}: bond variables {missing} are not defined "
+                         "by the causality")
+    sym = ca.vertcat(*syms)
+    val = _resolve(graph.name, sym, ca.vertcat(*[defs[_key(s)] for s in syms]))
+    offsets, k = {}, 0
+    for b in bonds:
+        offsets[b.name] = k
+        k += 2 * b.size
+
+    def close(expr):
+        return ca.substitute(ca.SX(expr), sym, val)
+
+    x = ca.vertcat(*[x_syms[el.name] for el in storage]) if storage else ca.SX(0, 1)
+    u = ca.vertcat(*[u_syms[k] for k in input_names]) if input_names else ca.SX(0, 1)
+    xd = close(ca.vertcat(*[xdot[el.name] for el in storage])) if storage \
+        else ca.SX(0, 1)
+    energy = sum((el.energy(x_syms[el.name]) for el in storage), ca.SX(0))
+    outputs: dict[str, ca.SX] = {}
+    for b in bonds:
+        o = offsets[b.name]
+        outputs[f"{b.name}.effort"] = val[o:o + b.size]
+        outputs[f"{b.name}.flow"] = val[o + b.size:o + 2 * b.size]
+    slices, start = {}, 0
+    for el in storage:
+        slices[el.name] = slice(start, start + size(el))
+        start += size(el)
+    return System(
+        name=graph.name, x=x, u=u,
+        state_names=tuple(nm for el in storage
+                          for nm in _names(f"{el.name}.{el.state_var}", size(el))),
+        input_names=tuple(nm for k in input_names
+                          for nm in _names(k, int(u_syms[k].numel()))),
+        xdot=xd, energy=energy, dissipation=close(dissipated), supplied=close(supplied),
+        outputs=outputs, component_states=slices,
+        components=tuple(el.name for el in storage))
+
+
+def _key(sym: ca.SX) -> str:
+    """The name of a (vector) symbol's first entry, unique per bond variable."""
+    return sym[0].name()
+
+
+def _names(base: str, n: int) -> list[str]:
+    return [base] if n == 1 else [f"{base}[{i}]" for i in range(n)]
+
+
+def _two_port(graph, el, bl, rx, e, f, signals, define) -> None:
+    """TF/MTF: e1 = M^T e2, f2 = M f1; GY/MGY: e1 = M^T f2, e2 = M f1 (M 1x1 or
+    n2 x n1; flows counted into port 1 and out of port 2)."""
+    n = el.name
+    b1, b2 = bl
+    s1, s2 = b1.sign(n), b2.sign(n)
+    m = el.modulus(signals)
+    _check_modulus(graph, el, m, signals)
+    n1, n2 = b1.size, b2.size
+    if m.numel() != 1 and m.shape != (n2, n1):
+        raise ModelError(f"graph {graph.name!r}: the ratio of {el.label} is {m.shape}, "
+                         f"its bonds {b1.name!r}, {b2.name!r} need ({n2}, {n1})")
+    if m.numel() == 1 and n1 != n2:
+        raise ModelError(f"graph {graph.name!r}: {el.label} joins bonds of sizes {n1} and "
+                         f"{n2}; give a ({n2}, {n1}) matrix ratio")
+    scalar = m.numel() == 1
+
+    def mul(v, transpose=False):
+        return m * v if scalar else ca.mtimes(m.T if transpose else m, v)
+
+    def div(v, transpose=False):
+        if scalar:
+            return v / m
+        if n1 != n2:
+            raise ModelError(f"graph {graph.name!r}: {el.label} has a non-square ratio "
+                             f"({n2}, {n1}) and its causality needs the inverse")
+        return ca.solve(m.T if transpose else m, v)
+
+    f1_in, f2_out = s1 * f[b1.name], -s2 * f[b2.name]
+    if isinstance(el, GY | MGY):
+        if rx[b1.name] == n:          # receives both efforts
+            define(f[b2.name], -s2 * div(e[b1.name], True))
+            define(f[b1.name], s1 * div(e[b2.name]))
+        else:                         # receives both flows
+            define(e[b1.name], mul(f2_out, True))
+            define(e[b2.name], mul(f1_in))
+    elif rx[b2.name] == n:            # receives e2 and f1
+        define(e[b1.name], mul(e[b2.name], True))
+        define(f[b2.name], -s2 * mul(f1_in))
+    else:                             # receives e1 and f2
+        define(e[b2.name], div(e[b1.name], True))
+        define(f[b1.name], s1 * div(f2_out))
+
+
+def _check_modulus(graph: BondGraph, el, m: ca.SX, signals: dict) -> None:
+    allowed = {v[i].name() for v in signals.values() for i in range(v.numel())}
+    extra = {s.name() for s in ca.symvar(m)} - allowed
+    if extra:
+        raise ModelError(f"graph {graph.name!r}: the ratio of {el.label} depends on "
+                         f"{sorted(extra)}, not on the graph's states or inputs "
+                         f"({', '.join(sorted(signals)) or 'none'})")
+
+
+def _resolve(name: str, sym: ca.SX, val: ca.SX) -> ca.SX:
+    """Substitute the definitions in dependency order; solve each algebraic loop (a
+    strongly connected set of definitions) as a linear system, or refuse it."""
+    n = int(sym.numel())
+    index = {sym[i].name(): i for i in range(n)}
+    deps = [sorted({index[s.name()] for s in ca.symvar(val[i]) if s.name() in index})
+            for i in range(n)]
+    done: dict[int, ca.SX] = {}
+
+    def closed(expr: ca.SX, used: list[int]) -> ca.SX:
+        used = [j for j in used if j in done]
+        if not used:
+            return expr
+        return ca.substitute(expr, ca.vertcat(*[sym[j] for j in used]),
+                             ca.vertcat(*[done[j] for j in used]))
+
+    for comp in _components(deps):
+        if len(comp) == 1 and comp[0] not in deps[comp[0]]:
+            i = comp[0]
+            done[i] = closed(val[i], deps[i])
+            continue
+        v_l = ca.vertcat(*[sym[i] for i in comp])
+        g = ca.vertcat(*[closed(val[i], deps[i]) for i in comp])
+        names = sorted({sym[i].name().rsplit(".", 1)[0] for i in comp})
+        jac = ca.jacobian(v_l - g, v_l)
+        if ca.depends_on(jac, v_l):
+            raise ModelError(f"graph {name!r}: nonlinear algebraic loop through bonds "
+                             f"{names}; not supported (write a resistor law in the other "
+                             "form, or add a storage element)")
+        sol = ca.solve(jac, ca.substitute(g, v_l, ca.SX.zeros(len(comp))))
+        for k, i in enumerate(comp):
+            done[i] = sol[k]
+    return ca.vertcat(*[done[i] for i in range(n)])
+
+
+def _components(deps: list[list[int]]) -> list[list[int]]:
+    """Strongly connected components of the dependency graph, dependencies first
+    (Tarjan, iterative)."""
+    n = len(deps)
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on: set[int] = set()
+    stack: list[int] = []
+    out: list[list[int]] = []
+    counter = 0
+    for root in range(n):
+        if root in index:
+            continue
+        work = [(root, 0)]
+        while work:
+            v, k = work.pop()
+            if k == 0:
+                index[v] = low[v] = counter
+                counter += 1
+                stack.append(v)
+                on.add(v)
+            if k < len(deps[v]):
+                work.append((v, k + 1))
+                w = deps[v][k]
+                if w not in index:
+                    work.append((w, 0))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            for w in deps[v]:
+                if w in on:
+                    low[v] = min(low[v], low[w])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                out.append(sorted(comp))
+    return out
