@@ -305,6 +305,19 @@ def test_multi_bond_mass_spring_damper_equals_scalar_copies():
     _balance(s, 1.0, 1.0)
     g2 = loads(dumps(g))
     assert g2.bonds == g.bonds and g2.elements == g.elements
+    # as a component with a size-3 port, the port's power is one number e . f (it was
+    # summed element by element into a vector): the assembly's balance closes
+    from cdhr_design.models.bondgraph import as_component
+    from cdhr_design.models.ports import assemble
+    from cdhr_design.models.sources import effort_source
+    from cdhr_design.simulation.energy import power_balance_check
+
+    comp = as_component(g, {"drive": "F"}, name="msd3")
+    assert comp.port("drive").size == 3
+    sys_ = assemble("pushed", [comp, effort_source(3, name="push")],
+                    [("msd3.drive", "push.port")])
+    xs, us = RNG.normal(size=(10, sys_.nx)), RNG.normal(size=(10, sys_.nu))
+    assert power_balance_check(sys_, xs, us, tol=1e-9).passed
 
 
 def test_matrix_transformer_between_multi_bonds():

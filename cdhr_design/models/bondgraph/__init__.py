@@ -6,7 +6,8 @@ Modules: :mod:`.elements` (Se, Sf, C, I, R, TF, GY, MTF, MGY, 0, 1), :mod:`.grap
 (:class:`BondGraph`, :class:`Bond`), :mod:`.causality` (SCAP), :mod:`.equations`
 (state equations), :mod:`.textformat` (TOML load/dump), :mod:`.component` (a graph as
 a port component for :func:`~cdhr_design.models.ports.assemble`), :mod:`.library`
-(textbook graphs and the dissertation's subsystems).
+(textbook graphs and the dissertation's subsystems), :mod:`.robot` (the robot model
+eq. (2.40) from multi-bond actuator and cable graphs and the hand-written chain).
 """
 
 from .causality import Causality, assign_causality

@@ -12,7 +12,7 @@ chain).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -28,7 +28,8 @@ __all__ = ["as_component"]
 
 
 def as_component(graph: BondGraph, ports: Mapping[str, str], *, name: str | None = None,
-                 units: Mapping[str, tuple[str, str]] | None = None) -> Component:
+                 units: Mapping[str, tuple[str, str]] | None = None,
+                 signal_inputs: Sequence[tuple[str, ca.SX]] = ()) -> Component:
     """The graph as a Component whose ``ports`` are some of its sources.
 
     Parameters
@@ -40,6 +41,10 @@ def as_component(graph: BondGraph, ports: Mapping[str, str], *, name: str | None
         Component name (default: the graph's name).
     units : mapping, optional
         Port name -> (effort unit, flow unit), e.g. ``{"cable": ("N", "m/s")}``.
+    signal_inputs : sequence, optional
+        (name, symbol) pairs: free symbols a modulated element's law reads (e.g. the cable
+        tensions in the screw-nut friction R), linked to other components' signals by
+        :func:`~cdhr_design.models.ports.assemble`.
 
     Returns
     -------
@@ -80,7 +85,7 @@ def as_component(graph: BondGraph, ports: Mapping[str, str], *, name: str | None
         else:                         # receives the flow, returns the effort
             port = Port(port_name, "flow_in", received, e, *units.get(port_name, ("", "")))
         port_list.append(port)
-        port_supplied += -s * e * f
+        port_supplied += -s * ca.dot(e, f)      # a multi-bond: e . f
     keep = [i for i in range(system.nu) if i not in port_inputs]
     inputs = ca.vertcat(*[system.u[i] for i in keep]) if keep else ca.SX(0, 1)
     return component(
@@ -88,6 +93,6 @@ def as_component(graph: BondGraph, ports: Mapping[str, str], *, name: str | None
         state_derivative=system.xdot, energy=system.energy,
         dissipation=system.dissipation, ports=port_list, inputs=inputs,
         input_names=[system.input_names[i] for i in keep],
-        supplied=system.supplied - port_supplied,
+        supplied=system.supplied - port_supplied, signal_inputs=signal_inputs,
         signals=list(system.outputs.items()),
         description=f"bond graph {graph.name!r} ({len(graph.elements)} elements)")
