@@ -179,9 +179,110 @@ def test_derivative_causality_is_reported_with_its_cause():
     g.connect("F", "v")
     g.connect("v", "m1", "b2")
     g.connect("v", "m2", "b3")
+    c = g.causality()
+    assert c.derivative == (
+        ("m2", "b3", "I 'm1' (integral, bond 'b2') through 1-junction 'v'"),)
+    assert mass_spring_damper(2.0, 400.0, 3.0).causality().derivative == ()
+    assert g.system().state_names == ("m1.p",)
+
+
+def test_rigidly_joined_inertias_lump_into_one_mass():
+    m1, m2, b = 1.5, 2.5, 0.7
+    g = BondGraph("rigid")
+    g.add(Se("F"), One("v"), I("m1", m1), I("m2", m2), R("b", b))
+    g.connect("F", "v")
+    g.connect("v", "m1", "b2")
+    g.connect("v", "m2", "b3")
+    g.connect("v", "b", "b4")
+    s = g.system()
+    assert s.state_names == ("m1.p",) and s.input_names == ("F",)
+    for _ in range(10):
+        p, force = RNG.normal(size=2)
+        v = p / m1
+        # (m1 + m2) dv/dt = F - b v, i.e. dp1/dt = m1 (F - b v) / (m1 + m2)
+        np.testing.assert_allclose(s.rhs([p], [force]), [m1 * (force - b * v) / (m1 + m2)],
+                                   rtol=1e-13, atol=1e-14)
+        assert s.stored_energy([p]) == pytest.approx((m1 + m2) * v**2 / 2, rel=1e-13)
+        assert float(s.output("b3.flow", [p], [force])[0]) == pytest.approx(v)
+        # the rigidly joined mass takes its share of the force: m2 dv/dt
+        dv = (force - b * v) / (m1 + m2)
+        assert float(s.output("b3.effort", [p], [force])[0]) == pytest.approx(m2 * dv)
+    check = power_balance_check(s, RNG.normal(size=(20, 1)), RNG.normal(size=(20, 1)) * 5,
+                                tol=1e-9)
+    assert check.passed, check.max_relative_error
+
+
+def test_motor_inertia_behind_a_transformer_lumps_into_the_load():
+    # TF convention (elements.py): e1 = n e2, f2 = n f1 -- port 1 the motor (torque,
+    # speed w), port 2 the load (force, speed v = n w); the motor inertia J seen from the
+    # load is J / n^2 (a ratio n = 1/r_pulley gives the familiar m_l + J / r^2)
+    ml, jm, n, b = 3.0, 0.02, 0.25, 0.4
+    g = BondGraph("geared")
+    g.add(I("ml", ml), Se("tau"), One("w"), I("J", jm), TF("tf", n), One("v"), R("b", b))
+    g.connect("tau", "w", "bt")
+    g.connect("w", "J", "bJ")
+    g.connect("w", "tf", "b1")
+    g.connect("tf", "v", "b2")
+    g.connect("v", "ml", "bl")
+    g.connect("v", "b", "bb")
+    c = g.causality()
+    assert [d[0] for d in c.derivative] == ["J"]
+    s = g.system()
+    assert s.state_names == ("ml.p",)
+    lumped = ml + jm / n**2
+    for _ in range(10):
+        p, tau = RNG.normal(size=2)
+        v = p / ml
+        np.testing.assert_allclose(s.rhs([p], [tau]), [ml * (tau / n - b * v) / lumped],
+                                   rtol=1e-13, atol=1e-14)
+        assert s.stored_energy([p]) == pytest.approx(lumped * v**2 / 2, rel=1e-13)
+        assert float(s.output("bJ.flow", [p], [tau])[0]) == pytest.approx(v / n)
+    check = power_balance_check(s, RNG.normal(size=(20, 1)), RNG.normal(size=(20, 1)),
+                                tol=1e-9)
+    assert check.passed, check.max_relative_error
+
+
+def test_parallel_compliances_lump_into_one():
+    c1, c2, r = 0.2, 0.6, 3.0
+    g = BondGraph("parallel")
+    g.add(Sf("Q"), Zero("p"), C("c1", c1), C("c2", c2), R("r", r))
+    g.connect("Q", "p")
+    g.connect("p", "c1")
+    g.connect("p", "c2")
+    g.connect("p", "r")
+    s = g.system()
+    assert s.state_names == ("c1.q",)
+    for _ in range(5):
+        q, flow = RNG.normal(size=2)
+        e = q / c1
+        np.testing.assert_allclose(s.rhs([q], [flow]), [c1 * (flow - e / r) / (c1 + c2)],
+                                   rtol=1e-13, atol=1e-14)
+        assert s.stored_energy([q]) == pytest.approx((c1 + c2) * e**2 / 2, rel=1e-13)
+    _balance(s, [1.0], [1.0])
+
+
+def test_derivative_causality_driven_by_an_input_is_refused():
+    g = BondGraph("driven")
+    g.add(Sf("vin"), One("v"), I("m", 2.0), R("b", 1.0))
+    g.connect("vin", "v")
+    g.connect("v", "m", "b2")
+    g.connect("v", "b", "b3")
+    assert g.causality().derivative[0][:2] == ("m", "b2")
+    with pytest.raises(ModelError, match=r"I 'm' is in derivative causality on bond 'b2' "
+                                         r"\(forced by Sf 'vin'.*depends on the input\(s\) "
+                                         r"\['vin'\]"):
+        g.system()
+
+
+def test_nonlinear_storage_in_derivative_causality_is_refused():
+    g = BondGraph("rigid_nl")
+    g.add(Se("F"), One("v"), I("m1", 1.0), I("m2", energy_law=lambda p: p**4))
+    g.connect("F", "v")
+    g.connect("v", "m1", "b2")
+    g.connect("v", "m2", "b3")
     with pytest.raises(ModelError, match=r"I 'm2' is forced into derivative causality on "
                                          r"bond 'b3' by I 'm1' \(integral, bond 'b2'\) "
-                                         r"through 1-junction 'v'.*not yet supported"):
+                                         r"through 1-junction 'v'.*linear storage element"):
         g.system()
 
 

@@ -6,11 +6,12 @@ the flow). Steps, each followed by propagation through the junctions and two-por
 1. sources: an Se imposes its effort, an Sf its flow; a source whose variable is already
    imposed by another (two Se on one 0-junction, two Sf on one 1-junction) is a causal
    conflict, a :class:`ModelError` naming both sources and bonds;
-2. storage in integral causality: a C receives its flow, an I its effort; a storage
-   element that propagation already forced into derivative causality (two inertias
-   rigidly joined on a 1-junction) is reported as a :class:`ModelError` naming the
-   element, the bond and the element that forced it (derivative causality is not yet
-   supported: merge the rigidly joined elements into one);
+2. storage in integral causality: a C receives its flow, an I its effort; a linear
+   storage element that propagation already forced into derivative causality (two
+   inertias rigidly joined on a 1-junction) is kept in derivative causality and reported
+   in :attr:`Causality.derivative` (element, bond, what forced it); the equations then
+   lump it into the integral states (:mod:`.equations`). A nonlinear one is a
+   :class:`ModelError` naming the element, the bond and the element that forced it;
 3. resistors in their preferred form (resistance: receive the flow), a nonlinear R only
    in the form its law is written in;
 4. bonds still free (between junctions, closing a resistive loop) in an arbitrary
@@ -46,10 +47,15 @@ class Causality:
     origin : dict
         Bond name -> the choice that fixed it (``"Se 'F' (bond 'b1')"``,
         ``"I 'm' (integral, bond 'b2')"``, ``"free bond 'b4'"``), for messages.
+    derivative : tuple
+        The storage elements in derivative causality, as (element name, bond name,
+        what forced it), e.g. ``("m2", "b3", "I 'm1' (integral, bond 'b2') through
+        1-junction 'v'")``; empty when every storage element is integral.
     """
 
     effort_to: dict[str, str]
     origin: dict[str, str]
+    derivative: tuple[tuple[str, str, str], ...] = ()
 
     def receives_effort(self, bond: str, element: str) -> bool:
         """True if ``element`` receives the effort on ``bond``."""
@@ -127,8 +133,9 @@ def assign_causality(graph: BondGraph) -> Causality:
     Raises
     ------
     ModelError
-        On a causal conflict (naming the elements and bonds), a storage element in
-        derivative causality (naming it and what forced it), or a nonlinear resistor
+        On a causal conflict (naming the elements and bonds), a nonlinear storage
+        element in derivative causality (naming it and what forced it), or a nonlinear
+        resistor
         forced into the form its law is not written in.
     """
     a = _Assigner(graph)
@@ -147,18 +154,22 @@ def assign_causality(graph: BondGraph) -> Causality:
                         f"{a.why(b)}")
                 continue
             a.fix(b, receiver, f"{el.label} (bond {b.name!r})")
-    # 2. storage in integral causality
+    # 2. storage in integral causality (derivative where already forced)
+    derivative: list[tuple[str, str, str]] = []
     for el in els:
         if isinstance(el, C | I):
             b = graph.bonds_of(el.name)[0]
             receiver = b.other(el.name) if isinstance(el, C) else el.name
             if b.name in a.effort_to:
                 if a.effort_to[b.name] != receiver:
-                    raise ModelError(
-                        f"graph {graph.name!r}: {el.label} is forced into derivative "
-                        f"causality on bond {b.name!r} by {a.why(b)}; derivative "
-                        "causality is not yet supported (merge the rigidly joined storage "
-                        "elements into one, or put a compliance between them)")
+                    if not el.linear:
+                        raise ModelError(
+                            f"graph {graph.name!r}: {el.label} is forced into derivative "
+                            f"causality on bond {b.name!r} by {a.why(b)}; derivative "
+                            "causality is supported for a linear storage element only "
+                            "(give it a constant parameter, or put a compliance between "
+                            "the rigidly joined elements)")
+                    derivative.append((el.name, b.name, a.why(b)))
                 continue
             a.fix(b, receiver, f"{el.label} (integral, bond {b.name!r})")
     # 3. resistors
@@ -181,7 +192,8 @@ def assign_causality(graph: BondGraph) -> Causality:
         if b.name not in a.effort_to:
             a.fix(b, b.head, f"free bond {b.name!r}")
     _verify(graph, a)
-    return Causality(effort_to=dict(a.effort_to), origin=dict(a.origin))
+    return Causality(effort_to=dict(a.effort_to), origin=dict(a.origin),
+                     derivative=tuple(derivative))
 
 
 def _verify(graph: BondGraph, a: _Assigner) -> None:

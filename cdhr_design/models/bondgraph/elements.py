@@ -157,6 +157,14 @@ class _Storage(Element):
         """True for a linear element (a number, not a law)."""
         return self.energy_law is None
 
+    def coefficient(self) -> ca.DM:
+        """The constant parameter of a linear element (compliance or inertance; a
+        column on a multi-bond with a list value)."""
+        if self.value is None:
+            raise InputError(f"{self.label}: a nonlinear element has no constant "
+                             f"{self.what}")
+        return _dm(self.value)
+
     def energy(self, state: ca.SX) -> ca.SX:
         """Stored energy [J] as a function of the state (q or p)."""
         if self.energy_law is not None:

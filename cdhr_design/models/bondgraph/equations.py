@@ -16,10 +16,19 @@ element's own flow is s f_b). The definitions are substituted into one another; 
 is left is an algebraic loop (through resistors or free junction bonds), solved
 symbolically when it is linear in the loop variables and refused otherwise.
 
-The System has the states ``"elem.q"`` / ``"elem.p"`` (one per storage element, in the
-graph's order), the inputs named by the sources, the outputs ``"bond.effort"`` and
-``"bond.flow"`` for every bond, the stored energy H, the dissipated power (sum of e f
-over the resistors) and the supplied power (out of the sources).
+A linear storage element in derivative causality (:attr:`.Causality.derivative`) has
+no state: its co-energy variable g (the flow v = s f of an I, the effort e of a C) is set
+by the junction structure as g(x) of the integral states, and its own law (I: e = m dv/dt;
+C: s f = c de/dt) makes its other variable depend on xdot through dg/dt = (dg/dx) xdot;
+a symbol for xdot is substituted and the resulting linear system solved for xdot
+symbolically (the rigidly joined inertias lumped into one). Its energy (m v^2/2,
+c e^2/2, as a function of x) is part of H, so the power balance holds. A g that depends
+on an input (a flow source driving an inertia) is refused, naming the element and input.
+
+The System has the states ``"elem.q"`` / ``"elem.p"`` (one per storage element in
+integral causality, in the graph's order), the inputs named by the sources, the outputs
+``"bond.effort"`` and ``"bond.flow"`` for every bond, the stored energy H, the dissipated
+power (sum of e f over the resistors) and the supplied power (out of the sources).
 """
 
 from __future__ import annotations
@@ -45,8 +54,10 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
     Raises
     ------
     ModelError
-        If an algebraic loop is nonlinear in its variables (naming the bonds) or a
-        modulation depends on something other than the states and inputs.
+        If an algebraic loop is nonlinear in its variables (naming the bonds), a
+        modulation depends on something other than the states and inputs, or a storage
+        element in derivative causality has its co-energy variable depend on an input
+        (naming both) or makes the state equations nonlinear in xdot.
     """
     rx = causality.effort_to
     bonds = graph.bonds
@@ -65,7 +76,10 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
     def size(el) -> int:
         return graph.bonds_of(el.name)[0].size
 
-    storage = [el for el in graph.elements.values() if isinstance(el, C | I)]
+    forced = {d[0]: d for d in causality.derivative}
+    storage = [el for el in graph.elements.values()
+               if isinstance(el, C | I) and el.name not in forced]
+    rates: dict[str, tuple[ca.SX, ca.SX]] = {}   # derivative element -> (dg/dt sym, g)
     x_syms = {el.name: ca.SX.sym(f"{el.name}.{el.state_var}", size(el)) for el in storage}
     u_syms: dict[str, ca.SX] = {}
     for el in graph.elements.values():
@@ -91,6 +105,15 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
             else:
                 define(f[b.name], -s * u_syms[el.input])
             supplied += -s * ca.dot(e[b.name], f[b.name])
+        elif isinstance(el, C | I) and n in forced:
+            b = bl[0]
+            rate = ca.SX.sym(f"{n}.rate", b.size)
+            if isinstance(el, C):     # s f = c de/dt, g = e
+                define(f[b.name], b.sign(n) * el.coefficient() * rate)
+                rates[n] = (rate, e[b.name])
+            else:                     # e = m dv/dt, g = v = s f
+                define(e[b.name], el.coefficient() * rate)
+                rates[n] = (rate, b.sign(n) * f[b.name])
         elif isinstance(el, C):
             b = bl[0]
             define(e[b.name], el.law(x_syms[n]))
@@ -144,6 +167,12 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
     xd = close(ca.vertcat(*[xdot[el.name] for el in storage])) if storage \
         else ca.SX(0, 1)
     energy = sum((el.energy(x_syms[el.name]) for el in storage), ca.SX(0))
+    if rates:
+        xd, energy, val, closed = _derivative(graph, forced, rates, x, u_syms, xd,
+                                              energy, val, close)
+        supplied, dissipated = closed(supplied), closed(dissipated)
+    else:
+        supplied, dissipated = close(supplied), close(dissipated)
     outputs: dict[str, ca.SX] = {}
     for b in bonds:
         o = offsets[b.name]
@@ -159,9 +188,55 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
                           for nm in _names(f"{el.name}.{el.state_var}", size(el))),
         input_names=tuple(nm for k in input_names
                           for nm in _names(k, int(u_syms[k].numel()))),
-        xdot=xd, energy=energy, dissipation=close(dissipated), supplied=close(supplied),
+        xdot=xd, energy=energy, dissipation=dissipated, supplied=supplied,
         outputs=outputs, component_states=slices,
         components=tuple(el.name for el in storage))
+
+
+def _derivative(graph, forced, rates, x, u_syms, xd, energy, val, close):
+    """Lump the storage elements in derivative causality into the integral states:
+    their co-energy g(x), dg/dt = (dg/dx) xdot substituted, the linear system solved
+    for xdot. Returns xdot, H (their energy added), the bond values and a closing map."""
+    names = list(rates)
+    a = ca.vertcat(*[rates[n][0] for n in names])
+    g = {n: close(rates[n][1]) for n in names}
+    for n in names:
+        el = graph.elements[n]
+        what = "effort" if isinstance(el, C) else "flow"
+        ins = [k for k, v in u_syms.items() if ca.depends_on(g[n], v)]
+        if ins:
+            raise ModelError(
+                f"graph {graph.name!r}: {el.label} is in derivative causality on bond "
+                f"{forced[n][1]!r} (forced by {forced[n][2]}) and its {what} depends on "
+                f"the input(s) {ins}; not supported (the state equations would need the "
+                "input's derivative: put a compliance or resistor between them)")
+        if ca.depends_on(g[n], a):
+            raise ModelError(
+                f"graph {graph.name!r}: the {what} of {el.label} (derivative causality on "
+                f"bond {forced[n][1]!r}) depends on another derivative-causal element's "
+                "rate; not supported")
+    gv = ca.vertcat(*[g[n] for n in names])
+    nx = int(x.numel())
+    xs = ca.SX.sym("xdot", nx)
+    a_of_xs = ca.mtimes(ca.jacobian(gv, x), xs) if nx else ca.SX.zeros(a.shape)
+    res = xs - ca.substitute(xd, a, a_of_xs)
+    jac = ca.jacobian(res, xs)
+    if ca.depends_on(jac, xs):
+        raise ModelError(
+            f"graph {graph.name!r}: the storage elements in derivative causality "
+            f"{[graph.elements[n].label for n in names]} make the state equations "
+            "nonlinear in the state derivatives; not supported")
+    xd_sol = ca.solve(jac, -ca.substitute(res, xs, ca.SX.zeros(nx))) if nx \
+        else ca.SX(0, 1)
+    a_sol = ca.substitute(a_of_xs, xs, xd_sol)
+
+    def closed(expr):
+        return ca.substitute(close(expr), a, a_sol)
+
+    for n in names:
+        el = graph.elements[n]
+        energy += ca.sum1(el.coefficient() * g[n]**2) / 2
+    return xd_sol, energy, ca.substitute(val, a, a_sol), closed
 
 
 def _key(sym: ca.SX) -> str:
