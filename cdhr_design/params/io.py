@@ -404,7 +404,7 @@ def _parse_dataclass(cls: type, table: Any, path: Path, section: str, sizes: dic
                 value.setflags(write=False)
             else:
                 value = value * factor
-        _check_magnitude(np.asarray(value, dtype=float), where, quantity)
+        check_magnitude(value, where, quantity)
         values[f.name] = value
     if remaining:
         key = next(iter(remaining))
@@ -423,19 +423,34 @@ def _parse_dataclass(cls: type, table: Any, path: Path, section: str, sizes: dic
 MAGNITUDE_MIN, MAGNITUDE_MAX = 1e-15, 1e15
 
 
-def _check_magnitude(arr: np.ndarray, where: str, quantity: str) -> None:
-    """Refuse a non-finite value, or a non-zero one outside the physical range, after
-    the unit conversion (so ``ki_V_mAs = 1e306`` is caught although it is finite as
-    given)."""
+def check_magnitude(arr, where: str, quantity: str = "",
+                    error: type[ParameterError] = ParameterError) -> None:
+    """Refuse a non-finite value, or a non-zero one outside the physical range
+    [:data:`MAGNITUDE_MIN`, :data:`MAGNITUDE_MAX`], after the unit conversion (so
+    ``ki_V_mAs = 1e306`` is caught although it is finite as given).
+
+    Parameters
+    ----------
+    arr : array_like
+        The value(s) in SI units.
+    where : str
+        ``"file: [section] key"`` for the message.
+    quantity : str
+        The SI quantity (``"kg"``), for the message; empty if not known.
+    error : type
+        The :class:`ParameterError` subclass to raise.
+    """
+    arr = np.asarray(arr, dtype=float)
+    unit = f" {quantity}" if quantity else ""
     if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{where}: {_first_bad(arr, ~np.isfinite(arr)):g} after "
-                             f"conversion to {quantity}: expected a finite number")
+        raise error(f"{where}: {_first_bad(arr, ~np.isfinite(arr)):g} after conversion "
+                    f"to SI{unit}: expected a finite number")
     mag = np.abs(arr)
     bad = (mag > MAGNITUDE_MAX) | ((mag > 0) & (mag < MAGNITUDE_MIN))
     if np.any(bad):
-        raise ParameterError(f"{where}: {_first_bad(arr, bad):g} {quantity} is outside the "
-                             f"range a physical parameter can have (|value| between "
-                             f"{MAGNITUDE_MIN:g} and {MAGNITUDE_MAX:g} in SI units, or 0)")
+        raise error(f"{where}: {_first_bad(arr, bad):g}{unit} is outside the range a "
+                    f"physical parameter can have (|value| between {MAGNITUDE_MIN:g} and "
+                    f"{MAGNITUDE_MAX:g} in SI units, or 0)")
 
 
 def _first_bad(arr: np.ndarray, mask: np.ndarray) -> float:

@@ -475,19 +475,17 @@ def _convert(value: Any, quantity: str, factor: float, origin: str, section: str
 
 def _number(value: Any, where: str, factor: float = 1.0) -> float:
     """``value * factor`` (the SI value), refused unless finite and, when not zero, of a
-    magnitude a physical quantity can have (as the parameter files,
-    :data:`cdhr_design.params.io.MAGNITUDE_MIN` .. ``MAGNITUDE_MAX``)."""
-    from ..params.io import MAGNITUDE_MAX, MAGNITUDE_MIN
+    magnitude a physical quantity can have (as in a parameter file,
+    :func:`cdhr_design.params.io.check_magnitude`)."""
+    from ..params.io import check_magnitude
 
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise PulleySpecError(f"{where}: expected a number, got {value!r}")
     if not math.isfinite(value):
         raise PulleySpecError(f"{where}: expected a finite number, got {value!r}")
-    si = float(value) * factor
-    if not math.isfinite(si) or (si != 0 and not MAGNITUDE_MIN <= abs(si) <= MAGNITUDE_MAX):
-        raise PulleySpecError(f"{where}: {value!r} is outside the range a physical quantity "
-                              f"can have (|value| between {MAGNITUDE_MIN:g} and "
-                              f"{MAGNITUDE_MAX:g} in SI units, or 0)")
+    with np.errstate(over="ignore", under="ignore"):
+        si = float(np.float64(value) * factor)
+    check_magnitude(si, where, error=PulleySpecError)
     return si
 
 

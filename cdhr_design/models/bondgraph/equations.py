@@ -337,44 +337,25 @@ def _resolve(name: str, sym: ca.SX, val: ca.SX) -> ca.SX:
 
 
 def _components(deps: list[list[int]]) -> list[list[int]]:
-    """Strongly connected components of the dependency graph, dependencies first
-    (Tarjan, iterative)."""
+    """Strongly connected components of the dependency graph (``deps[i]``: what
+    definition i uses), dependencies first: scipy's strong components, ordered by a
+    topological sort of their condensation (graphlib)."""
+    from graphlib import TopologicalSorter
+
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
     n = len(deps)
-    index: dict[int, int] = {}
-    low: dict[int, int] = {}
-    on: set[int] = set()
-    stack: list[int] = []
-    out: list[list[int]] = []
-    counter = 0
-    for root in range(n):
-        if root in index:
-            continue
-        work = [(root, 0)]
-        while work:
-            v, k = work.pop()
-            if k == 0:
-                index[v] = low[v] = counter
-                counter += 1
-                stack.append(v)
-                on.add(v)
-            if k < len(deps[v]):
-                work.append((v, k + 1))
-                w = deps[v][k]
-                if w not in index:
-                    work.append((w, 0))
-                elif w in on:
-                    low[v] = min(low[v], index[w])
-                continue
-            for w in deps[v]:
-                if w in on:
-                    low[v] = min(low[v], low[w])
-            if low[v] == index[v]:
-                comp = []
-                while True:
-                    w = stack.pop()
-                    on.discard(w)
-                    comp.append(w)
-                    if w == v:
-                        break
-                out.append(sorted(comp))
-    return out
+    if n == 0:
+        return []
+    rows = [i for i, d in enumerate(deps) for _ in d]
+    cols = [j for d in deps for j in d]
+    graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    _, label = connected_components(graph, directed=True, connection="strong")
+    members: dict[int, list[int]] = {}
+    for i, comp in enumerate(label):
+        members.setdefault(int(comp), []).append(i)
+    before = {c: {int(label[j]) for i in m for j in deps[i] if label[j] != c}
+              for c, m in members.items()}
+    return [members[c] for c in TopologicalSorter(before).static_order()]
