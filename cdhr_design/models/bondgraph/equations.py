@@ -36,6 +36,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import casadi as ca
+import numpy as np
 
 from ...errors import ModelError
 from ..system import System
@@ -303,59 +304,77 @@ def _check_modulus(graph: BondGraph, el, m: ca.SX, signals: dict) -> None:
 
 def _resolve(name: str, sym: ca.SX, val: ca.SX) -> ca.SX:
     """Substitute the definitions in dependency order; solve each algebraic loop (a
-    strongly connected set of definitions) as a linear system, or refuse it."""
+    strongly connected set of definitions) as a linear system, or refuse it.
+
+    The dependencies come from one Jacobian sparsity; the definitions are closed level by
+    level (a level: the components whose dependencies are all in earlier levels), one
+    substitution per level, so the cost grows with the graph's depth, not its size."""
     n = int(sym.numel())
-    index = {sym[i].name(): i for i in range(n)}
-    deps = [sorted({index[s.name()] for s in ca.symvar(val[i]) if s.name() in index})
-            for i in range(n)]
+    sym_k, val_k = ca.vertsplit(sym), ca.vertsplit(val)
+    rows, cols = ca.jacobian_sparsity(val, sym).get_triplet()
+    deps: list[list[int]] = [[] for _ in range(n)]
+    for r, c in zip(rows, cols, strict=True):
+        deps[r].append(c)
     done: dict[int, ca.SX] = {}
 
-    def closed(expr: ca.SX, used: list[int]) -> ca.SX:
-        used = [j for j in used if j in done]
+    def closed(expr: ca.SX, used) -> ca.SX:
+        used = sorted({j for j in used if j in done})
         if not used:
             return expr
-        return ca.substitute(expr, ca.vertcat(*[sym[j] for j in used]),
+        return ca.substitute(expr, ca.vertcat(*[sym_k[j] for j in used]),
                              ca.vertcat(*[done[j] for j in used]))
 
-    for comp in _components(deps):
-        if len(comp) == 1 and comp[0] not in deps[comp[0]]:
-            i = comp[0]
-            done[i] = closed(val[i], deps[i])
-            continue
-        v_l = ca.vertcat(*[sym[i] for i in comp])
-        g = ca.vertcat(*[closed(val[i], deps[i]) for i in comp])
-        names = sorted({sym[i].name().rsplit(".", 1)[0] for i in comp})
-        jac = ca.jacobian(v_l - g, v_l)
-        if ca.depends_on(jac, v_l):
-            raise ModelError(f"graph {name!r}: nonlinear algebraic loop through bonds "
-                             f"{names}; not supported (write a resistor law in the other "
-                             "form, or add a storage element)")
-        sol = ca.solve(jac, ca.substitute(g, v_l, ca.SX.zeros(len(comp))))
-        for k, i in enumerate(comp):
-            done[i] = sol[k]
+    comps, level = _levels(deps)
+    for lev in range(int(level.max(initial=-1)) + 1):
+        here = [comps[k] for k in np.flatnonzero(level == lev)]
+        plain = [c[0] for c in here if len(c) == 1 and c[0] not in deps[c[0]]]
+        if plain:
+            out = closed(ca.vertcat(*[val_k[i] for i in plain]),
+                         [j for i in plain for j in deps[i]])
+            done.update(zip(plain, ca.vertsplit(out), strict=True))
+        for comp in here:
+            if len(comp) == 1 and comp[0] not in deps[comp[0]]:
+                continue
+            v_l = ca.vertcat(*[sym_k[i] for i in comp])
+            g = closed(ca.vertcat(*[val_k[i] for i in comp]),
+                       [j for i in comp for j in deps[i]])
+            names = sorted({sym_k[i].name().rsplit(".", 1)[0] for i in comp})
+            jac = ca.jacobian(v_l - g, v_l)
+            if ca.depends_on(jac, v_l):
+                raise ModelError(f"graph {name!r}: nonlinear algebraic loop through bonds "
+                                 f"{names}; not supported (write a resistor law in the "
+                                 "other form, or add a storage element)")
+            sol = ca.solve(jac, ca.substitute(g, v_l, ca.SX.zeros(len(comp))))
+            done.update(zip(comp, ca.vertsplit(sol), strict=True))
     return ca.vertcat(*[done[i] for i in range(n)])
 
 
-def _components(deps: list[list[int]]) -> list[list[int]]:
+def _levels(deps: list[list[int]]) -> tuple[list[list[int]], np.ndarray]:
     """Strongly connected components of the dependency graph (``deps[i]``: what
-    definition i uses), dependencies first: scipy's strong components, ordered by a
-    topological sort of their condensation (graphlib)."""
-    from graphlib import TopologicalSorter
-
-    import numpy as np
+    definition i uses; scipy's strong components) and the level of each: 0 with no
+    dependency outside itself, else 1 + the highest level it uses (the longest path in
+    the condensation, an acyclic graph, by relaxation: at most its depth + 1 sweeps)."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
     n = len(deps)
     if n == 0:
-        return []
-    rows = [i for i, d in enumerate(deps) for _ in d]
-    cols = [j for d in deps for j in d]
+        return [], np.zeros(0, dtype=int)
+    rows = np.repeat(np.arange(n), [len(d) for d in deps])
+    cols = np.fromiter((j for d in deps for j in d), dtype=int, count=len(rows))
     graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    _, label = connected_components(graph, directed=True, connection="strong")
-    members: dict[int, list[int]] = {}
-    for i, comp in enumerate(label):
-        members.setdefault(int(comp), []).append(i)
-    before = {c: {int(label[j]) for i in m for j in deps[i] if label[j] != c}
-              for c, m in members.items()}
-    return [members[c] for c in TopologicalSorter(before).static_order()]
+    count, label = connected_components(graph, directed=True, connection="strong")
+    src, dst = label[rows], label[cols]
+    keep = src != dst
+    src, dst = src[keep], dst[keep]
+    level = np.zeros(count, dtype=int)
+    for _ in range(count + 1):
+        new = np.zeros(count, dtype=int)
+        np.maximum.at(new, src, level[dst] + 1)
+        if np.array_equal(new, level):
+            break
+        level = new
+    comps: list[list[int]] = [[] for _ in range(count)]
+    for i, c in enumerate(label):
+        comps[c].append(i)
+    return comps, level
