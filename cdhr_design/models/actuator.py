@@ -220,14 +220,23 @@ def current_loop_overshoot(resistance, inductance, kp, ki) -> np.ndarray:
     ndarray
         max(i(t)) / i_ref - 1 of the unit step response, >= 0.
     """
-    from scipy import signal
-
     r, l_, p, i_ = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float))
                                          for v in (resistance, inductance, kp, ki)))
     out = np.zeros(r.shape)
     for k in range(r.size):
-        tf = signal.lti([p[k], i_[k]], [l_[k], r[k] + p[k], i_[k]])
-        t_end = 20.0 * max(l_[k] / (r[k] + p[k]), (r[k] + p[k]) / i_[k])
-        _, y = signal.step(tf, T=np.linspace(0.0, t_end, 20001))
+        # y(t) = 1 + sum_j A_j exp(s_j t), A_j = (K_p s_j + K_i) / (L s_j (s_j - s_other)):
+        # the step response in closed form (partial fractions), evaluated on a fine grid
+        # (no time stepping); a double pole is moved apart by 1e-7 relative, which moves
+        # the overshoot by as little (it is continuous in the coefficients)
+        b = r[k] + p[k]
+        disc = complex(b * b - 4.0 * l_[k] * i_[k])
+        if abs(disc) < 1e-14 * b * b:
+            disc = complex(2e-7 * b * b)
+        root = np.sqrt(disc)
+        poles = np.array([(-b + root) / (2 * l_[k]), (-b - root) / (2 * l_[k])])
+        gains = (p[k] * poles + i_[k]) / (l_[k] * poles * (poles - poles[::-1]))
+        t_end = 20.0 * max(l_[k] / b, b / i_[k])
+        t = np.linspace(0.0, t_end, 20001)
+        y = 1.0 + np.real(np.exp(np.outer(t, poles)) @ gains)
         out[k] = max(0.0, float(np.max(y)) - 1.0)
     return out

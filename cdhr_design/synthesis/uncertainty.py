@@ -19,7 +19,7 @@ import numpy as np
 from scipy import optimize
 
 from ..params import Robot, load_robot
-from .plant import joint_plants, nominal
+from .plant import cable_plant, joint_plants, nominal
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,12 +60,18 @@ def relative_error_envelope(robot: Robot | str, joint: int, w: np.ndarray,
     and the number of parameter sets evaluated."""
     robot = load_robot(robot) if isinstance(robot, str) else robot
     base = joint_plants(robot, joint)
-    pn = np.asarray(control.frequency_response(nominal(base).loop, w).complex).ravel()
+
+    def response(tf) -> np.ndarray:
+        return np.asarray(control.frequency_response(tf, w).complex).ravel()
+
+    pn = response(nominal(base).loop)
+    # the box varies the cable material only: P(jw) = G_p(jw) G_a(jw) with G_a the same
+    # for every set, so only the cable plant is rebuilt
+    g_a = response(base.actuator)
     env = np.zeros_like(w)
     box = parameter_box(robot, n_random, seed)
     for r in box:
-        p = np.asarray(control.frequency_response(joint_plants(r, joint).loop, w)
-                       .complex).ravel()
+        p = response(cable_plant(r, joint)) * g_a
         env = np.maximum(env, np.abs((p - pn) / pn))
     return env, len(box)
 

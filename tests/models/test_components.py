@@ -288,3 +288,25 @@ def test_clamping_an_inertia_is_refused():
     from cdhr_design.models.ports import AssemblyError
     with pytest.raises(AssemblyError, match="actuator.cable -- fixed_end.port"):
         _motor_bench("dc_motor", fixed_end(1))
+
+
+def test_current_loop_overshoot_closed_form_equals_scipy_step():
+    """The PI current loop's overshoot from its closed-form step response equals scipy's
+    time-stepped step response of the same transfer function on random loops (under-
+    and overdamped, with and without overshoot) and at a double pole."""
+    from scipy import signal
+
+    rng = np.random.default_rng(7)
+    loops = [tuple(10.0 ** rng.uniform(lo, hi) for lo, hi in ((-1, 1), (-4, -2), (-1, 1.5),
+                                                                 (2, 6))) for _ in range(6)]
+    loops.append((1.0, 1e-3, 1.0, 1e3))           # (R + K_p)^2 = 4 L K_i: a double pole
+    seen = []
+    for r, l_, kp, ki in loops:
+        b = r + kp
+        t = np.linspace(0.0, 20.0 * max(l_ / b, b / ki), 20001)
+        _, y = signal.step(signal.lti([kp, ki], [l_, b, ki]), T=t)
+        ref = max(0.0, float(y.max()) - 1.0)
+        ours = float(act.current_loop_overshoot(r, l_, kp, ki)[0])
+        assert ours == pytest.approx(ref, rel=1e-6, abs=1e-9)
+        seen.append(ref > 0.01)
+    assert any(seen) and not all(seen)
