@@ -13,7 +13,10 @@ the flow). Steps, each followed by propagation through the junctions and two-por
    lump it into the integral states (:mod:`.equations`). A nonlinear one is a
    :class:`ModelError` naming the element, the bond and the element that forced it;
 3. resistors in their preferred form (resistance: receive the flow), a nonlinear R only
-   in the form its law is written in;
+   in the form its law is written in; a modulated resistor (MR) only in its ``form``
+   (a valve in conductance form receives the effort, the pressure drop, and returns the
+   flow; one in resistance form receives the flow), and forced into the other form it is
+   a :class:`ModelError` naming it, the bond and the cause;
 4. bonds still free (between junctions, closing a resistive loop) in an arbitrary
    causality; the equations then solve the algebraic loop (:mod:`.equations`).
 
@@ -28,7 +31,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ...errors import ModelError
-from .elements import GY, MGY, MTF, TF, C, I, One, R, Se, Sf, Zero
+from .elements import GY, MGY, MR, MTF, TF, C, I, One, R, Se, Sf, Zero
 
 if TYPE_CHECKING:
     from .graph import Bond, BondGraph
@@ -174,7 +177,7 @@ def assign_causality(graph: BondGraph) -> Causality:
             a.fix(b, receiver, f"{el.label} (integral, bond {b.name!r})")
     # 3. resistors
     for el in els:
-        if isinstance(el, R):
+        if isinstance(el, R | MR):
             b = graph.bonds_of(el.name)[0]
             forms = el.causalities()
             if b.name in a.effort_to:
@@ -183,7 +186,8 @@ def assign_causality(graph: BondGraph) -> Causality:
                     raise ModelError(
                         f"graph {graph.name!r}: {el.label} is forced into {form} causality "
                         f"on bond {b.name!r} by {a.why(b)}, but its law is written in "
-                        f"{forms[0]} form")
+                        f"{forms[0]} form" + (" (a modulated resistor accepts only its "
+                                              "form)" if isinstance(el, MR) else ""))
                 continue
             receiver = b.other(el.name) if forms[0] == "resistance" else el.name
             a.fix(b, receiver, f"{el.label} ({forms[0]}, bond {b.name!r})")

@@ -25,12 +25,29 @@ import numpy as np
 
 from ...errors import InputError
 
-__all__ = ["C", "ELEMENT_KINDS", "GY", "I", "MGY", "MTF", "R", "TF", "Element", "One",
+__all__ = ["C", "ELEMENT_KINDS", "GY", "I", "MGY", "MR", "MTF", "R", "TF", "Element", "One",
            "Se", "Sf", "Zero"]
 
-#: a modulation law: named signals (the graph's states ``"elem.q"``/``"elem.p"`` and its
-#: inputs) -> the ratio as a CasADi expression
+#: a modulation law: named signals (the graph's states ``"elem.q"``/``"elem.p"``, its
+#: inputs and the elements' external signals) -> the ratio as a CasADi expression
 Modulation = Callable[[Mapping[str, ca.SX]], ca.SX]
+
+
+def _external(label: str, pairs) -> tuple[tuple[str, ca.SX], ...]:
+    """``(name, symbol)`` pairs of external modulating signals, checked."""
+    out = []
+    for item in pairs:
+        try:
+            name, sym = item
+        except (TypeError, ValueError):
+            raise InputError(f"{label}: external signals must be (name, CasADi symbol) "
+                             f"pairs, got {item!r}") from None
+        if not isinstance(name, str) or not name or not isinstance(sym, ca.SX) \
+                or not sym.is_symbolic():
+            raise InputError(f"{label}: external signal {name!r} must be a name and a "
+                             "purely symbolic ca.SX")
+        out.append((name, sym))
+    return tuple(out)
 
 
 def _positive(kind: str, name: str, what: str, value) -> float | tuple[float, ...]:
@@ -249,6 +266,81 @@ class R(Element):
         return {} if self.value is None else {"resistance": self.value}
 
 
+@dataclass(frozen=True)
+class MR(Element):
+    """Modulated resistor (a valve, a contact damper): the linear resistor eq. (2.5)
+    with a conductance or a resistance set by the graph's signals, dissipating
+    e f = G e^2 (or R f^2) [W].
+
+    - ``form="conductance"`` (default): f = G e with G = ``value`` * signals[``signal``]
+      (e.g. a laminar valve Q = G_v u dp, ``value`` G_v [m^3/(s Pa)] and ``signal`` the
+      opening u in [0, 1]) or G = ``law(signals)``; the element only accepts conductance
+      causality (it receives the effort): a closed valve (G = 0) cannot be inverted.
+    - ``form="resistance"``: e = R f with R = ``value`` * signals[``signal``] or
+      ``law(signals)``; only resistance causality (it receives the flow).
+
+    The signals are those of :class:`MTF` (states ``"elem.q"``/``"elem.p"``, inputs,
+    ``external`` pairs). A ``signal`` that names no state and no source input becomes an
+    input of the graph (a modulating input: it carries no power); ``inputs`` names such
+    inputs a ``law`` reads. The modulus (G or R, 1x1 or one per component of a
+    multi-bond) must be >= 0 for the element to be passive; the System's dissipation
+    counts e f whatever its sign, so the power balance holds either way.
+    """
+
+    value: float | tuple[float, ...] | None = None
+    signal: str = ""
+    law: Modulation | None = field(default=None, compare=False)
+    form: str = "conductance"
+    inputs: tuple[str, ...] = ()
+    external: tuple = field(default=(), compare=False)
+    kind: ClassVar[str] = "MR"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.form not in ("resistance", "conductance"):
+            raise InputError(f"{self.label}: form must be 'resistance' or 'conductance', "
+                             f"got {self.form!r}")
+        if (self.value is None) == (self.law is None):
+            raise InputError(f"{self.label}: give either a {self.form} and a signal, or a "
+                             "law")
+        if self.value is not None:
+            if not isinstance(self.signal, str) or not self.signal:
+                raise InputError(f"{self.label}: signal must name the modulating signal "
+                                 f"(a state 'elem.q' or an input), got {self.signal!r}")
+            object.__setattr__(self, "value", _positive("MR", self.name, self.form,
+                                                        self.value))
+        elif not callable(self.law):
+            raise InputError(f"{self.label}: law must be a callable signals -> {self.form}")
+        ins = (self.inputs,) if isinstance(self.inputs, str) else tuple(self.inputs)
+        if not all(isinstance(k, str) and k for k in ins):
+            raise InputError(f"{self.label}: inputs must be signal names, got "
+                             f"{self.inputs!r}")
+        object.__setattr__(self, "inputs", ins)
+        object.__setattr__(self, "external", _external(self.label, self.external))
+
+    def causalities(self) -> tuple[str, ...]:
+        """The one causal form the element accepts (its ``form``)."""
+        return (self.form,)
+
+    def signal_names(self) -> tuple[str, ...]:
+        """The signals the element may add as inputs: ``signal`` or ``inputs``."""
+        return (self.signal,) if self.value is not None else self.inputs
+
+    def modulus(self, signals: Mapping[str, ca.SX]) -> ca.SX:
+        """G [flow/effort] (conductance form) or R [effort/flow] (resistance form) as an
+        expression of the signals."""
+        if self.law is not None:
+            return ca.SX(self.law(signals))
+        return _dm(self.value) * signals[self.signal]
+
+    def size(self) -> int | None:
+        """Components the parameter fixes (None: any)."""
+        return len(self.value) if isinstance(self.value, tuple) else None
+
+    def parameters(self) -> dict:
+        return {} if self.value is None else {self.form: self.value, "signal": self.signal}
+
+
 # -- two-ports ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TF(Element):
@@ -289,9 +381,15 @@ class GY(TF):
 class MTF(Element):
     """Modulated transformer: like :class:`TF` with ``law(signals)`` as the ratio, a
     CasADi expression (1x1 or n2 x n1) of the graph's states and inputs (e.g. a lever
-    arm J_l(q))."""
+    arm J_l(q)).
+
+    ``external``: (name, symbol) pairs of signals from outside the graph the law may
+    read (e.g. the joint angles q of the chain the graph is attached to); they join the
+    signals under their names, and the graph as a component must receive them as
+    ``signal_inputs`` of :func:`~.component.as_component` (the same pairs)."""
 
     law: Modulation | None = field(default=None, compare=False)
+    external: tuple = field(default=(), compare=False)
     kind: ClassVar[str] = "MTF"
     ports: ClassVar[int | None] = 2
 
@@ -299,6 +397,7 @@ class MTF(Element):
         super().__post_init__()
         if not callable(self.law):
             raise InputError(f"{self.label}: law must be a callable signals -> ratio")
+        object.__setattr__(self, "external", _external(self.label, self.external))
 
     def modulus(self, signals: Mapping[str, ca.SX]) -> ca.SX:
         """The ratio as an expression of the signals."""
@@ -339,4 +438,4 @@ class One(Element):
 
 #: element kind -> class (the TOML ``kind`` key)
 ELEMENT_KINDS: dict[str, type[Element]] = {
-    cls.kind: cls for cls in (Se, Sf, C, I, R, TF, GY, MTF, MGY, Zero, One)}
+    cls.kind: cls for cls in (Se, Sf, C, I, R, MR, TF, GY, MTF, MGY, Zero, One)}

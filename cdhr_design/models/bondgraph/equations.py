@@ -6,6 +6,10 @@ which end defines which, so every bond variable gets exactly one defining expres
 - Se: e = u; Sf: f = s u (u the flow out of the source);
 - C (state q): e = phi(q), dq/dt = s f;  I (state p): f = s psi(p), dp/dt = e;
 - R: e = phi_R(s f) (resistance causality) or f = s psi_R(e) (conductance);
+- MR (modulated resistor): f = s G(signals) e (conductance form) or e = R(signals) s f
+  (resistance form), the modulus an expression of the states, the inputs and the
+  elements' external signals; a modulating input it names (a valve opening) is an input
+  of the System that supplies no power;
 - TF (e1 = n e2, f2 = n f1) and GY (e1 = r f2, e2 = r f1), port flows counted into
   port 1 and out of port 2;
 - 0-junction: the efforts equal the one imposed, the flow of that bond closes
@@ -28,7 +32,9 @@ on an input (a flow source driving an inertia) is refused, naming the element an
 The System has the states ``"elem.q"`` / ``"elem.p"`` (one per storage element in
 integral causality, in the graph's order), the inputs named by the sources, the outputs
 ``"bond.effort"`` and ``"bond.flow"`` for every bond, the stored energy H, the dissipated
-power (sum of e f over the resistors) and the supplied power (out of the sources).
+power (sum of e f over the resistors, modulated ones included) and the supplied power
+(out of the sources). The inputs are the sources' inputs, then the modulating inputs of
+the MR elements (in the graph's order).
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ import numpy as np
 
 from ...errors import ModelError
 from ..system import System
-from .elements import GY, MGY, MTF, TF, C, I, One, R, Se, Sf, Zero
+from .elements import GY, MGY, MR, MTF, TF, C, I, One, R, Se, Sf, Zero
 
 if TYPE_CHECKING:
     from .causality import Causality
@@ -89,9 +95,11 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
                 raise ModelError(f"graph {graph.name!r}: input {el.input!r} drives sources "
                                  "on bonds of different sizes")
             u_syms.setdefault(el.input, ca.SX.sym(el.input, size(el)))
-    input_names = list(u_syms)
     signals = {f"{k}.{graph.elements[k].state_var}": v for k, v in x_syms.items()}
+    _modulating(graph, signals, u_syms, size)
+    input_names = list(u_syms)
     signals.update(u_syms)
+    _add_external(graph, signals)
     xdot: dict[str, ca.SX] = {}
     supplied, dissipated = ca.SX(0), ca.SX(0)
 
@@ -130,6 +138,16 @@ def state_equations(graph: BondGraph, causality: Causality) -> System:
                 define(f[b.name], s * el.flow(e[b.name]))
             else:
                 define(e[b.name], el.effort(s * f[b.name]))
+            dissipated += s * ca.dot(e[b.name], f[b.name])
+        elif isinstance(el, MR):
+            b = bl[0]
+            s = b.sign(n)
+            g = el.modulus(signals)
+            _check_modulus(graph, el, g, signals)
+            if rx[b.name] == n:       # conductance: f = G e
+                define(f[b.name], s * g * e[b.name])
+            else:                     # resistance: e = R f
+                define(e[b.name], g * s * f[b.name])
             dissipated += s * ca.dot(e[b.name], f[b.name])
         elif isinstance(el, TF | MTF):
             _two_port(graph, el, bl, rx, e, f, signals, define)
@@ -291,6 +309,38 @@ def _two_port(graph, el, bl, rx, e, f, signals, define) -> None:
     else:                             # receives e1 and f2
         define(e[b2.name], div(e[b1.name], True))
         define(f[b1.name], s1 * div(f2_out))
+
+
+def _modulating(graph: BondGraph, states: dict, u_syms: dict, size) -> None:
+    """Add the MR elements' modulating inputs (a signal that is no state, no source input
+    and no element's external signal) to ``u_syms``, sized like the element's bond."""
+    external = {k for el in graph.elements.values() for k, _ in getattr(el, "external", ())}
+    for el in graph.elements.values():
+        if not isinstance(el, MR):
+            continue
+        for k in el.signal_names():
+            if k in states or k in external:
+                continue
+            if k in u_syms:
+                if u_syms[k].numel() not in (1, size(el)):
+                    raise ModelError(f"graph {graph.name!r}: {el.label} reads the input "
+                                     f"{k!r} of size {u_syms[k].numel()} on a bond of size "
+                                     f"{size(el)}")
+                continue
+            u_syms[k] = ca.SX.sym(k, size(el))
+
+
+def _add_external(graph: BondGraph, signals: dict) -> None:
+    """The elements' external signals (MTF/MGY/MR ``external``) joined to ``signals``."""
+    for el in graph.elements.values():
+        for k, sym in getattr(el, "external", ()):
+            have = signals.get(k)
+            if have is None:
+                signals[k] = sym
+            elif not ca.is_equal(have, sym):
+                raise ModelError(f"graph {graph.name!r}: {el.label}: external signal "
+                                 f"{k!r} is already a state, an input or another "
+                                 "element's external signal")
 
 
 def _check_modulus(graph: BondGraph, el, m: ca.SX, signals: dict) -> None:

@@ -5,7 +5,7 @@
     name = "msd"                       # the graph (System) name
 
     [elements.F]                       # one table per element, keyed by its name
-    kind = "Se"                        # Se Sf C I R TF GY 0 1
+    kind = "Se"                        # Se Sf C I R MR TF GY 0 1
     input = "F"                        # Se, Sf: the input's name (default: the element's)
 
     [elements.v]
@@ -17,6 +17,13 @@
                                        # [N s/m]; TF, GY: ratio
     pos = [1.0, 1.0]                   # optional drawing position
 
+    [elements.valve]                   # a modulated resistor (MR): a laminar valve
+    kind = "MR"
+    conductance = 3e-12                # G [flow/effort, m^3/(s Pa)]: f = G signal e
+    signal = "valve"                   # the opening u in [0, 1]: a new input of the
+                                       # graph, or a state "elem.q" / a source input
+    # resistance = R                   # instead: e = R signal f (resistance form)
+
     [[bonds]]                          # power positive from -> to
     from = "F"
     to = "v"
@@ -26,7 +33,10 @@
 Parameters of elements on multi-bonds may be lists (one value per component); a TF or
 GY ratio a list (a diagonal) or a list of rows (a matrix).
 
-Nonlinear and modulated elements (a CasADi law) are built in Python only. Errors are
+An MR takes exactly one of ``conductance`` (it then accepts only conductance causality:
+it receives the effort) and ``resistance`` (only resistance causality), and a ``signal``;
+``dumps`` writes it back the same way. Nonlinear and modulated elements with a CasADi law
+(R, C, I with a law; MTF, MGY; an MR with a law) are built in Python only. Errors are
 one-line :class:`InputError` naming the file and the key (``msd.toml: elements.m.kind:
 ...``).
 """
@@ -37,14 +47,15 @@ import tomllib
 from pathlib import Path
 
 from ...errors import InputError
-from .elements import ELEMENT_KINDS, Element, Se, Sf
+from .elements import ELEMENT_KINDS, MR, Element, Se, Sf
 from .graph import BondGraph
 
 __all__ = ["dumps", "load", "loads"]
 
 #: kind -> the parameter keys the text format accepts (all required but ``input``)
 _KEYS = {"Se": ("input",), "Sf": ("input",), "C": ("compliance",), "I": ("inertance",),
-         "R": ("resistance",), "TF": ("ratio",), "GY": ("ratio",), "0": (), "1": ()}
+         "R": ("resistance",), "MR": ("conductance", "resistance", "signal"),
+         "TF": ("ratio",), "GY": ("ratio",), "0": (), "1": ()}
 _ARG = {"compliance": "value", "inertance": "value", "resistance": "value",
         "ratio": "ratio", "input": "input"}
 
@@ -90,6 +101,10 @@ def loads(text: str, *, source: str = "<string>") -> BondGraph:
             if k not in allowed:
                 raise bad(f"{key}.{k}", f"unknown key for a {kind} element (expected "
                           f"{', '.join(sorted(allowed))})")
+        if kind == "MR":
+            graph.add(_modulated_resistor(name, spec, key, bad))
+            _position(graph, name, spec, key, bad)
+            continue
         args = {}
         for k in _KEYS[kind]:
             if k in spec:
@@ -101,12 +116,7 @@ def loads(text: str, *, source: str = "<string>") -> BondGraph:
         except InputError as exc:
             raise bad(f"{key}.{_KEYS[kind][0] if _KEYS[kind] else 'kind'}",
                       str(exc)) from None
-        if "pos" in spec:
-            pos = spec["pos"]
-            if not (isinstance(pos, list) and len(pos) == 2
-                    and all(isinstance(p, int | float) for p in pos)):
-                raise bad(f"{key}.pos", f"expected [x, y], got {pos!r}")
-            graph.positions[name] = (float(pos[0]), float(pos[1]))
+        _position(graph, name, spec, key, bad)
     bonds = data.get("bonds", [])
     if not isinstance(bonds, list):
         raise bad("bonds", "expected an array of tables [[bonds]]")
@@ -128,6 +138,36 @@ def loads(text: str, *, source: str = "<string>") -> BondGraph:
         except InputError as exc:
             raise bad(key, str(exc)) from None
     return graph
+
+
+def _position(graph: BondGraph, name: str, spec: dict, key: str, bad) -> None:
+    if "pos" in spec:
+        pos = spec["pos"]
+        if not (isinstance(pos, list) and len(pos) == 2
+                and all(isinstance(p, int | float) for p in pos)):
+            raise bad(f"{key}.pos", f"expected [x, y], got {pos!r}")
+        graph.positions[name] = (float(pos[0]), float(pos[1]))
+
+
+def _modulated_resistor(name: str, spec: dict, key: str, bad) -> MR:
+    """An MR from its table: exactly one of conductance / resistance, and a signal."""
+    given = [k for k in ("conductance", "resistance") if k in spec]
+    if not given:
+        raise bad(f"{key}.conductance", "missing (an MR element needs conductance or "
+                  "resistance)")
+    if len(given) == 2:
+        raise bad(f"{key}.resistance", "an MR element takes conductance or resistance, "
+                  "not both")
+    form = given[0]
+    if "signal" not in spec:
+        raise bad(f"{key}.signal", "missing (an MR element needs the name of its "
+                  "modulating signal)")
+    if not isinstance(spec["signal"], str) or not spec["signal"]:
+        raise bad(f"{key}.signal", f"expected a signal name, got {spec['signal']!r}")
+    try:
+        return MR(name, spec[form], signal=spec["signal"], form=form)
+    except InputError as exc:
+        raise bad(f"{key}.{form}", str(exc)) from None
 
 
 def _value(v) -> str:
