@@ -1,12 +1,14 @@
 """Benchmark: the main job, ``cdhr report``, cold and warm.
 
 Runs the README's main command twice in fresh subprocesses on the same robot with one
-compile cache: first with the cache empty (cold: every CasADi function compiled), then
-again with nothing changed (warm).  Prints the per-section times of each run (as the
-command prints them), the wall time of each, the ratio cold / warm, and the targets of
-issue 13 (cold <= 90 s, warm <= 30 s; --fast <= 20 s cold).  The baseline measured in the
-same run is the interpreter start with the package imported (``python -c "import
-cdhr_design.report"``), so the figures can be compared between machines.
+cache directory: first with it empty (cold: every CasADi function compiled, every section
+computed), then again with nothing changed (warm: the compiled libraries and the
+sections' results read back from the cache, :mod:`cdhr_design.result_cache`).  Prints
+the per-section times of each run (as the command prints them), the wall time of each,
+the ratio cold / warm, and the targets of issue 13 (cold <= 90 s, warm <= 30 s; --fast
+<= 20 s cold).  The baseline measured in the same run is the interpreter start with the
+package imported (``python -c "import cdhr_design.report"``), so the figures can be
+compared between machines.
 
 Run: python benchmarks/bench_report.py [--fast] [--robot NAME]
 """
@@ -31,8 +33,9 @@ def _run(cmd: list[str], env: dict, cwd: Path) -> tuple[float, dict[str, float],
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed (exit {proc.returncode}):\n{proc.stderr[-2000:]}")
-    sections = {m[1]: float(m[2]) for m in re.finditer(r"^  ([a-z ]+): ([0-9.]+) s$",
-                                                        proc.stdout, re.M)}
+    sections = {m[1] + (" (result cache)" if m[3] else ""): float(m[2]) for m in
+                re.finditer(r"^  ([a-z ]+): ([0-9.]+) s( \(from the result cache\))?$",
+                            proc.stdout, re.M)}
     return wall, sections, proc.stdout
 
 
@@ -55,7 +58,9 @@ def main() -> None:
           f"{os.cpu_count()} cores")
     print(f"{'section':28s} {'cold [s]':>9s} {'warm [s]':>9s}")
     for name in s_cold:
-        print(f"{name:28s} {s_cold[name]:9.1f} {s_warm.get(name, float('nan')):9.1f}")
+        hit = f"{name} (result cache)"
+        warm_s = s_warm.get(name, s_warm.get(hit, float("nan")))
+        print(f"{name:28s} {s_cold[name]:9.1f} {warm_s:9.1f}{'  cached' if hit in s_warm else ''}")
     print(f"{'wall time':28s} {cold:9.1f} {warm:9.1f}")
     print(f"baseline (import cdhr_design.report): {base:.2f} s; cold / baseline "
           f"{cold / base:.0f}, warm / baseline {warm / base:.0f}")

@@ -6,14 +6,18 @@ import sys
 
 
 def cmd_cache(args) -> int:
-    from .. import compile_cache
+    from .. import compile_cache, result_cache
 
     if args.action == "clear":
         info = compile_cache.clear_cache()
         print(f"removed {info.entries} compiled function{'' if info.entries == 1 else 's'} "
               f"({info.size_bytes / 1e6:.1f} MB) from {info.path}")
+        res = result_cache.clear_results()
+        print(f"removed {res.entries} cached result{'' if res.entries == 1 else 's'} "
+              f"({res.size_bytes / 1e6:.1f} MB) from {res.path}")
     else:
         print(compile_cache.cache_info())
+        print(result_cache.result_cache_info())
     return 0
 
 
@@ -77,8 +81,10 @@ def cmd_report(args) -> int:
     check_target(args.out)                     # before minutes of work, not after
     print(f"cdhr report: {robot.name} ({robot.n_joints} joints) -> {args.out}/index.html",
           flush=True)
-    data = build_report(robot, fast=args.fast, progress=lambda name, sec: print(
-        f"  {name.replace('_', ' ')}: {sec:.1f} s", flush=True))
+    data = build_report(robot, fast=args.fast, cache=False if args.no_cache else None,
+                        progress=lambda name, sec, hit: print(
+                            f"  {name.replace('_', ' ')}: {sec:.1f} s"
+                            f"{' (from the result cache)' if hit else ''}", flush=True))
     index = write_report(data, args.out)
     osc = data.modes.oscillatory_modes
     print(f"  rest pose q = {np.array2string(data.rest_pose, precision=4)} rad")

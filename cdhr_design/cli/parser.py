@@ -55,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--robot", default="planar6_ansaldo", help="built-in name or TOML file")
     pr.add_argument("--out", default="report", help="output directory (default ./report)")
     pr.add_argument("--fast", action="store_true", help="shorter run (for tests)")
+    pr.add_argument("--no-cache", action="store_true",
+                    help="recompute every section (do not read or write the result cache)")
     pr.set_defaults(func=basic.cmd_report, outputs=outputs(("out", "dir", ())), staged=False)
     ps = sub.add_parser("simulate-bench", help="simulated test-bench log with known truth")
     ps.add_argument("kind", choices=["cable", "harmonic", "bushing", "cable-cyclic",
@@ -221,8 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--plot", help="folder for the figures")
     pn.set_defaults(func=closed_loop.cmd_plan, outputs=outputs(
         ("out", "file", ()), ("json", "file", ()), ("plot", "figures", ())))
-    pc = sub.add_parser("cache", help="the compile cache of CasADi functions "
-                                      "(~/.cache/cdhr_design, or $CDHR_CACHE_DIR)")
+    pc = sub.add_parser("cache", help="the compile cache of CasADi functions and the "
+                                      "report's result cache (~/.cache/cdhr_design, or "
+                                      "$CDHR_CACHE_DIR)")
     pc.add_argument("action", choices=["info", "clear"])
     pc.set_defaults(func=basic.cmd_cache)
     return p

@@ -17,6 +17,8 @@ from ..models import robots
 from ..models.system import System
 from ..params import Robot, load_robot
 from ..params.table import ParameterRow, parameter_rows
+from ..result_cache import cached
+from ..result_cache import enabled as result_cache_enabled
 from ..simulation import simulate
 from ..simulation.energy import EnergyAudit, PowerBalanceCheck, energy_audit, power_balance_check
 from ..simulation.modes import ModalAnalysis, modal_analysis
@@ -74,6 +76,8 @@ class ReportData:
     validation: dict | None = None
     trajectory: dict | None = None
     fast: bool = False
+    gripper: object | None = None
+    cached: tuple[str, ...] = ()
 
 
 def default_rest_guess(robot: Robot) -> np.ndarray:
@@ -112,7 +116,8 @@ def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     return {"power_balance": (_variant_tuple, (robot, 8 if fast else 64)),
             "identification": (identification_runs, (fast,)),
             "pulleys": (pulley_designs, (robot, fast)),
-            "cable_damping": (cable_damping_runs, ())}
+            "cable_damping": (cable_damping_runs, ()),
+            "gripper": (gripper_run, (robot, fast))}
 
 
 def cable_damping_runs() -> tuple:
@@ -138,15 +143,17 @@ def _variant_tuple(robot: Robot, samples: int) -> tuple[VariantCheck, ...]:
     return tuple(_variant_checks(robot, samples))
 
 
-def _timed(fn, args):
+def _timed(name: str, key_parts: tuple, fn, args, use_cache: bool):
+    """``fn(*args)`` through the result cache: (result, seconds, key, from the cache)."""
     t0 = time.perf_counter()
-    out = fn(*args)
-    return out, time.perf_counter() - t0
+    out, key, hit = cached(f"report.{name}", key_parts, fn, *args, use=use_cache)
+    return out, time.perf_counter() - t0, key, hit
 
 
 def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                  step_joint: int | None = None, voltage: float = 12.0,
-                 progress=None, workers: int | None = None) -> ReportData:
+                 progress=None, workers: int | None = None,
+                 cache: bool | None = None) -> ReportData:
     """Compute the report of a robot (default the prototype of Table A.4).
 
     The sections that depend on nothing else (power balance, identification, pulleys)
@@ -164,14 +171,24 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     voltage : float
         Step amplitude [V].
     progress : callable, optional
-        ``progress(section, seconds)`` as each section is done.
+        ``progress(section, seconds, cached)`` as each section is done (``cached``: its
+        result came from the result cache).
     workers : int, optional
         Processes for the independent sections: 0 computes them in this process;
         default one when two cores or more are available.
+    cache : bool, optional
+        Keep and reuse section results between runs (:mod:`cdhr_design.result_cache`:
+        keyed by the parameter set, the options, the upstream results and the package's
+        source); default on unless ``CDHR_RESULT_CACHE=0``.
     """
     robot = load_robot(robot) if isinstance(robot, str) else robot
+    use = result_cache_enabled() if cache is None else cache
     timings: dict[str, float] = {}
+    hits: list[str] = []
+    keys: dict[str, str] = {}
     side = _side_sections(robot, fast)
+    # what each side section's result depends on besides the source: its arguments
+    side_keys = {name: args for name, (_fn, args) in side.items()}
     results: dict[str, object] = {}
     if workers is None:
         workers = 1 if available_cores() >= 2 else 0
@@ -181,49 +198,59 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         from concurrent.futures import ProcessPoolExecutor
 
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
-        futures = {name: pool.submit(_timed, fn, args) for name, (fn, args) in side.items()}
+        futures = {name: pool.submit(_timed, name, side_keys[name], fn, args, use)
+                   for name, (fn, args) in side.items()}
 
-    def done(name: str, seconds: float) -> None:
+    def done(name: str, seconds: float, hit: bool) -> None:
         timings[name] = seconds
+        if hit:
+            hits.append(name)
         if progress is not None:
-            progress(name, seconds)
+            progress(name, seconds, hit)
 
     def collect(wait: bool) -> None:
         """Take the side sections that are finished (all of them with ``wait``)."""
         for name in list(side):
             if futures is None:
                 if wait:
-                    out, sec = _timed(*side.pop(name))
-                    results[name] = out
-                    done(name, sec)
+                    fn, args = side.pop(name)
+                    results[name], sec, keys[name], hit = _timed(name, side_keys[name], fn,
+                                                                 args, use)
+                    done(name, sec, hit)
                 continue
             fut = futures[name]
             if wait or fut.done():
-                results[name], sec = fut.result()
+                results[name], sec, keys[name], hit = fut.result()
                 side.pop(name)
-                done(name, sec)
+                done(name, sec, hit)
 
-    def section(name: str, fn, *args):
+    def section(name: str, key_parts: tuple | None, fn, *args):
+        """Run a main-process section (through the cache when ``key_parts`` is given)."""
         t0 = time.perf_counter()
-        out = fn(*args)
-        done(name, time.perf_counter() - t0)
+        if key_parts is None:
+            out, hit = fn(*args), False
+        else:
+            out, keys[name], hit = cached(f"report.{name}", key_parts, fn, *args, use=use)
+        done(name, time.perf_counter() - t0, hit)
         collect(wait=False)
         return out
 
     try:
-        full = section("build", robots.build, robot)          # exact friction law, 2.40
-        x_rest, q_rest, forces, modes = section("rest_pose_and_modes", _rest_and_modes,
-                                                full, robot)
-        step = section("step_simulation", _step_run, robot, q_rest, step_joint, voltage,
-                       fast)
-        inner = section("inner_loops", inner_loop_designs, robot, fast)
-        val = section("validation", validation_runs, robot, inner,
-                      4 if fast else 200, fast) if inner else None
+        full = section("build", None, robots.build, robot)     # exact friction law, 2.40
+        x_rest, q_rest, forces, modes = section("rest_pose_and_modes", (robot,),
+                                                _rest_and_modes, full, robot)
+        step = section("step_simulation", (robot, q_rest, step_joint, voltage, fast),
+                       _step_run, robot, q_rest, step_joint, voltage, fast)
+        inner = section("inner_loops", (robot, fast), inner_loop_designs, robot, fast)
+        samples = 4 if fast else 200
+        val = section("validation", (robot, samples, fast, keys["inner_loops"]),
+                      validation_runs, robot, inner, samples, fast) if inner else None
         if not inner:
-            done("validation", 0.0)
-        traj = section("trajectory", trajectory_runs, robot,
-                       (val or {}).get("six_joint_design"), inner, fast) \
-            if robot.name == "planar6_ansaldo" else None
+            done("validation", 0.0, False)
+        traj = section("trajectory", (robot, fast, keys["inner_loops"],
+                                      keys.get("validation")),
+                       trajectory_runs, robot, (val or {}).get("six_joint_design"), inner,
+                       fast) if robot.name == "planar6_ansaldo" else None
         collect(wait=True)
     finally:
         if pool is not None:
@@ -233,7 +260,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                       variants=results["power_balance"], timings=timings,
                       identification=results["identification"], pulleys=results["pulleys"],
                       cable_damping=results["cable_damping"],
-                      inner_loops=inner, validation=val, trajectory=traj, fast=fast)
+                      inner_loops=inner, validation=val, trajectory=traj, fast=fast,
+                      gripper=results["gripper"], cached=tuple(hits))
 
 
 def _rest_and_modes(full: System, robot: Robot):
@@ -264,6 +292,17 @@ def _step_run(robot: Robot, q_rest, step_joint, voltage: float, fast: bool) -> S
                                         "actuator.speed", "actuator.voltage", "chain.ee"])
     return StepRun(joint=j, voltage=voltage, t_on=t_on, t_off=t_off, result=res,
                    audit=energy_audit(res), friction_law=law)
+
+
+def gripper_run(robot: Robot, fast: bool = False):
+    """The hydraulic gripper of section 6.2 on the robot's last link grasping during a
+    move (:func:`~cdhr_design.analysis.grasp.grasp_during_move`, 3 s); ``fast``: on the
+    two-link rig, 1.5 s (about a second of simulation)."""
+    from ..analysis.grasp import grasp_during_move
+
+    if fast:
+        return grasp_during_move("two_link_rig", t_final=1.5, move=(0.5, 1.2))
+    return grasp_during_move(robot, t_final=3.0, move=(0.6, 2.0))
 
 
 def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> dict:

@@ -78,7 +78,9 @@ def summary(data: ReportData) -> dict:
             "closed_loop_arm": (data.trajectory["closed_loop_arm"].to_dict()
                                 if data.trajectory.get("closed_loop_arm") is not None
                                 else None)},
+        "gripper": None if data.gripper is None else data.gripper.to_dict(),
         "timings_s": data.timings,
+        "from_result_cache": list(data.cached),
     }
 
 
@@ -167,6 +169,8 @@ def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
             jobs.append((5, lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
         if v.get("arm_nominal") is not None:
             jobs.append((5, lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
+    if data.gripper is not None:
+        jobs.append((2, lambda: data.gripper.plot(tmp / "gripper.png")))
     if data.trajectory:
         t = data.trajectory
         for kind in ("scenario", "strip"):
@@ -303,7 +307,9 @@ for every assembly variant of this robot (error relative to the largest power fl
 {_inner_html(data)}
 {_validation_html(data)}
 {_trajectory_html(data)}
-<p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}</p>
+{_gripper_html(data)}
+<p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}\
+{_cached_note(data)}</p>
 </body></html>
 """
 
@@ -493,6 +499,52 @@ def _rig_arm_html(v: dict) -> list[str]:
             '<img src="validation_rig_arm.png" alt="validation, arm design">']
 
 
+def _cached_note(data: ReportData) -> str:
+    """Which sections were taken from the result cache (same robot, options and source)."""
+    if not data.cached:
+        return ""
+    return (". From the result cache (same parameter set, options and toolkit source as an "
+            "earlier run; <code>cdhr report --no-cache</code> recomputes): "
+            + html.escape(", ".join(n.replace("_", " ") for n in data.cached)))
+
+
+def _gripper_html(data: ReportData) -> str:
+    """Section 10: the hydraulic gripper of section 6.2 grasping during a move."""
+    g = data.gripper
+    if g is None:
+        return ""
+    esc = html.escape
+    p, st = g.parameters, g.static
+    rows = [("supply pressure p_s", f"{p.supply_pressure / 1e6:.4g}", "MPa"),
+            ("bore / piston area", f"{p.bore * 1e3:.4g} / {p.piston_area * 1e6:.4g}",
+             "mm / mm^2"),
+            ("static grasp p A - k_s (gap + delta)", f"{st.force:.5g}", "N"),
+            ("p_s A - spring (no leakage)", f"{st.simple_force:.5g}", "N"),
+            ("held grasp force (simulated)", f"{g.held_force:.5g}", "N"),
+            ("relative difference", f"{g.force_error:.2e}", "-"),
+            ("energy audit (relative)", f"{g.audit.relative_error:.2e}", "-"),
+            ("pointwise power balance (relative)",
+             f"{g.pointwise.max_relative_error:.2e}", "-"),
+            ("joint excursion (peak-to-peak)",
+             ", ".join(f"{v:.3g}" for v in g.joint_excursion), "rad")]
+    return "\n".join([
+        "<h2>10. Hydraulic gripper at the end effector (section 6.2)</h2>",
+        f"<p>A single-acting cylinder gripper drawn as a bond graph "
+        "(<code>models/bondgraph/gripper.py</code>; every parameter an assumption stated "
+        "in <code>hydraulic_gripper.toml</code>): pressure source, valve as a modulated "
+        "resistor, fluid compliance V/beta, leakage, the cylinder as a TF to the jaw, jaw "
+        "mass, guide friction, return spring, one-sided contact with the object. Its body "
+        f"rides on the last link of {esc(g.robot)}; the jaw's reaction enters the chain's "
+        "torque port through an MTF with the tool-axis Jacobian. The valve opens at "
+        f"{g.t_valve:g} s, the motors get {g.voltage:g} V during [{g.move[0]:g}, "
+        f"{g.move[1]:g}] s; CVODES at rtol 1e-13 (<code>studies/ch6_gripper.py</code>). "
+        f"<b>{'PASSED' if g.passed else 'FAILED'}</b>.</p>",
+        _table(["quantity", "value", "unit"], rows),
+        "<p>Simplifications:</p><ul>" + "".join(f"<li>{esc(x)}</li>"
+                                                for x in g.simplifications) + "</ul>",
+        '<img src="gripper.png" alt="grasp during a move">'])
+
+
 def _fast_note(data: ReportData) -> str:
     if not getattr(data, "fast", False):
         return ""
@@ -500,7 +552,7 @@ def _fast_note(data: ReportData) -> str:
             "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
             "by the Riccati path alone and verified on the nominal plant only, 0.05 rad "
             "validation moves, the first 5 s of the plan with N = 10 for the optimal plan, "
-            "no arm designs and no closed-loop replay. "
+            "no arm designs and no closed-loop replay, the gripper on the two-link rig. "
             "Run <code>cdhr report</code> for the full report.</p>")
 
 

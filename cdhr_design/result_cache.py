@@ -1,0 +1,178 @@
+"""Results of long computations kept between runs (the report's sections).
+
+A second ``cdhr report`` on the same robot with nothing changed should not redo minutes of
+synthesis, validation and planning.  A result is stored under the SHA-256 of
+
+- the computation's name and its *key parts*: the inputs that determine it (a parameter
+  set, the quick-form flag, a sample count) and the keys of the results it takes from
+  other computations (so a changed inner-loop design invalidates the validation that used
+  it, without pickling the design itself);
+- the package's source: every ``.py`` and data file under ``cdhr_design`` (hashed once
+  per process), so any code change invalidates every result;
+- the Python version and the versions of the numerical dependencies (a solver's release
+  may change an answer).
+
+Values are pickled into ``<cache>/results/<name>-<key>.pkl`` (the cache directory of
+:mod:`cdhr_design.compile_cache`), written to a temporary file and renamed, so a crash
+never leaves a partial entry; an entry that cannot be read is recomputed and replaced.
+The newest :data:`KEEP` entries of each computation are kept.  ``CDHR_RESULT_CACHE=0``
+turns the cache off; ``cdhr cache clear`` empties it with the compiled libraries.  Only
+the user's own cache directory is read (the same trust as the compiled libraries loaded
+from it).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import sys
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+
+from .compile_cache import cache_dir
+
+__all__ = ["ResultCacheInfo", "cached", "clear_results", "enabled", "result_cache_info",
+           "result_key", "source_fingerprint"]
+
+_DIR = "results"
+_SUFFIX = ".pkl"
+#: entries kept per computation name (the newest; older ones are from earlier sources
+#: or other parameter sets)
+KEEP = 8
+#: the distributions whose release is part of every key
+_DEPENDENCIES = ("casadi", "numpy", "scipy", "control", "slycot", "cvxpy", "clarabel",
+                 "matplotlib", "trimesh", "manifold3d")
+
+
+@dataclass(frozen=True)
+class ResultCacheInfo:
+    """The result cache: its directory, the number of entries and their size [bytes]."""
+
+    path: Path
+    entries: int
+    size_bytes: int
+
+    def __str__(self) -> str:
+        return (f"{self.path}: {self.entries} cached result"
+                f"{'' if self.entries == 1 else 's'}, {self.size_bytes / 1e6:.1f} MB")
+
+
+def enabled() -> bool:
+    """False when ``$CDHR_RESULT_CACHE`` is ``0``, ``off``, ``no`` or ``false``."""
+    return os.environ.get("CDHR_RESULT_CACHE", "1").strip().lower() not in (
+        "0", "off", "no", "false")
+
+
+@lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 of the package's files (``.py``, ``.toml``; path and content), the Python
+    version and the dependencies' versions: a change to any invalidates every result."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256(sys.version.encode())
+    for dist in _DEPENDENCIES:
+        try:
+            version = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            version = "-"
+        h.update(f"\0{dist}={version}".encode())
+    for path in sorted(p for ext in ("*.py", "*.toml") for p in root.rglob(ext)):
+        h.update(b"\0" + str(path.relative_to(root)).encode() + b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def result_key(name: str, key_parts: tuple) -> str:
+    """The key of computation ``name`` on ``key_parts`` (picklable values: parameter
+    sets, numbers, strings, the keys of upstream results); 32 hex digits."""
+    h = hashlib.sha256(name.encode() + b"\0" + source_fingerprint().encode())
+    h.update(pickle.dumps(key_parts, protocol=5))
+    return h.hexdigest()[:32]
+
+
+def _path(name: str, key: str) -> Path:
+    safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+    return cache_dir() / _DIR / f"{safe}-{key}{_SUFFIX}"
+
+
+def cached(name: str, key_parts: tuple, fn: Callable[..., Any], *args,
+           use: bool | None = None) -> tuple[Any, str, bool]:
+    """``fn(*args)``, or its stored result for the same ``name``, ``key_parts`` and source.
+
+    Parameters
+    ----------
+    name : str
+        The computation (part of the key and of the file name).
+    key_parts : tuple
+        Everything the result depends on besides the source (see the module docstring);
+        ``args`` are not hashed.
+    fn, args
+        The computation; its result must be picklable to be stored (else it is returned
+        and not stored).
+    use : bool, optional
+        Read and write the cache (default :func:`enabled`).
+
+    Returns
+    -------
+    (result, key, hit)
+        ``hit`` True when the result came from the cache.
+    """
+    key = result_key(name, key_parts)
+    if not (enabled() if use is None else use):
+        return fn(*args), key, False
+    path = _path(name, key)
+    if path.is_file():
+        try:
+            with path.open("rb") as fh, ca.global_unpickle_context():
+                return pickle.load(fh), key, True
+        except Exception:         # a truncated or foreign entry: recompute and replace
+            path.unlink(missing_ok=True)
+    out = fn(*args)
+    try:
+        with ca.global_pickle_context():   # CasADi expressions serialise inside one
+            data = pickle.dumps(out, protocol=5)
+    except Exception:             # not picklable (CasADi raises a bare Exception): not kept
+        return out, key, False
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".part-", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+        _prune(path)
+    except OSError:               # a read-only or full cache: the result still counts
+        pass
+    return out, key, False
+
+
+def _prune(path: Path) -> None:
+    """Keep the :data:`KEEP` newest entries of ``path``'s computation."""
+    stem = path.name.rsplit("-", 1)[0]
+    entries = sorted(path.parent.glob(f"{stem}-*{_SUFFIX}"), key=lambda p: p.stat().st_mtime,
+                     reverse=True)
+    for old in entries[KEEP:]:
+        old.unlink(missing_ok=True)
+
+
+def result_cache_info() -> ResultCacheInfo:
+    """The result cache's directory, entries and total size."""
+    path = cache_dir() / _DIR
+    files = list(path.glob(f"*{_SUFFIX}")) if path.is_dir() else []
+    return ResultCacheInfo(path, len(files), sum(p.stat().st_size for p in files))
+
+
+def clear_results() -> ResultCacheInfo:
+    """Delete the stored results (and partial writes); return what was there."""
+    info = result_cache_info()
+    if info.path.is_dir():
+        for p in [*info.path.glob(f"*{_SUFFIX}"), *info.path.glob(".part-*")]:
+            p.unlink(missing_ok=True)
+    return info
