@@ -422,7 +422,8 @@ def arm_design(robot: Robot | str, poses, *, damping_range=None,
                requirements: Requirements | None = None, kp: float | None = None,
                kd: float | None = None, synthesis: str = "riccati", max_iter: int = 40,
                per_joint: CascadeDesign | None = None, q_limits=None, n_check: int = 32,
-               refine_rounds: int = 2, progress=None) -> ArmDesignResult:
+               refine_rounds: int = 2, progress=None,
+               designs: dict | None = None) -> ArmDesignResult:
     """Design the six (n) decentralised inner loops for the coupled arm.
 
     Parameters
@@ -447,6 +448,9 @@ def arm_design(robot: Robot | str, poses, *, damping_range=None,
         optimisation continues from its last result: the design poses are a sample, the
         check poses test what lies between them
     progress : optional ``progress(message)`` callable
+    designs : per-joint designs (joint number ->
+        :class:`~cdhr_design.synthesis.inner.InnerLoopDesign`, for ``requirements``)
+        reused instead of synthesised again; missing joints are synthesised
 
     Returns
     -------
@@ -466,8 +470,8 @@ def arm_design(robot: Robot | str, poses, *, damping_range=None,
                               f"{hi:g}")
     nums = joint_numbers(robot)
     say(f"per-joint designs of {', '.join(f'J{j}' for j in nums)} (chapter 3) ...")
-    designs = {j: design_inner_loop(robot, j, requirements=req, robust=False,
-                                    method=synthesis) for j in nums}
+    designs = {j: (designs or {}).get(j) or design_inner_loop(
+        robot, j, requirements=req, robust=False, method=synthesis) for j in nums}
     if kp is None or kd is None:
         from ..synthesis.outer import outer_gains
         from .validator import ValidationRequirements
