@@ -22,8 +22,8 @@ The steps:
    arm_design`: inner loops tuned on the coupled arm, outer stiffness from the
    validator's requirements) the same way.  With ``diagnose_friction`` the arm design is
    also validated on the plant with the harmonic-drive friction of eq. (5.1) scaled to
-   1e-6: the share of the tracking error the drive friction causes (the cascade's
-   friction feed-forward is the screw-nut eq. (2.22) only).
+   1e-6 and the cascade's friction feed-forward (eq. (5.1) at the reference speed) off:
+   the share of the tracking error the drive friction still causes with the feed-forward.
 4. **Gravity.**  :func:`~.spatial_gravity.gravity_dependence` over the joint limits and,
    for each joint whose own angle explains at least half its gravity torque's variance,
    a pulley pair (:func:`~.spatial_gravity.pulley_compensation`) designed at a
@@ -382,7 +382,8 @@ def spatial_study(robot: Robot | str = "spatial5_concept", *, fast: bool = True,
             if hf is not None:
                 plant = replace(robot, name=f"{robot.name} without eq. (5.1) friction",
                                 harmonic_friction=replace(hf, alpha=hf.alpha * FRICTION_OFF))
-                runs.append(cascade_run("arm design, no drive friction", arm_res.design,
+                runs.append(cascade_run("arm design, no drive friction",
+                                        arm_res.design.with_(friction_feedforward=False),
                                         traj, rest.q, linearise=False, plant=plant))
     samples = (600 if fast else 4000) if gravity_samples is None else int(gravity_samples)
     gravity, pulleys = None, []

@@ -19,8 +19,9 @@ Every sample (200 Hz, zero-order hold as on the real-time target):
 4. feed-forward (section 3.3: "friction and the disturbance induced by the joint velocity
    are compensated in feed-forward"): the screw-nut friction eq. (2.22) at the reference motor
    speed omega_r = (J_l qdot_d) / N_t with the measured tensions (smoothed sign, width
-   ``friction_band``), and the viscous torque c_m omega_r that makes the nut follow the
-   joint (the d_a disturbance of Fig. 3.5);
+   ``friction_band``), or for a harmonic-drive robot (chapter 5) the friction eq. (5.1)
+   alpha atan(beta omega_r) (already smooth), and the viscous torque c_m omega_r that
+   makes the nut follow the joint (the d_a disturbance of Fig. 3.5);
 5. the motor torque command u k_m i_n / 1000 + feed-forward, clipped at k_m i_max when
    the current limit is on.
 """
@@ -30,7 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..models.friction import screw_nut_torque
+from ..models.friction import harmonic_drive_torque, screw_nut_torque
 from ..models.robots import chain_of
 from ..models.routing import jacobian_for
 from ..synthesis.outer import pd_gravity_force
@@ -84,6 +85,11 @@ class CascadeController:
             self._fric = dict(mean_diameter=ca.DM(s.mean_diameter * np.ones(self.n)),
                               friction_angle=s.friction_angle, lead_angle=s.lead_angle,
                               gear_ratio=ca.DM(m.gear_ratio * np.ones(self.n)))
+        self._harmonic = None
+        if r.actuator_friction == "harmonic" and design.friction_feedforward:
+            h = r.harmonic_friction
+            self._harmonic = dict(alpha=ca.DM(np.asarray(h.alpha, float) * np.ones(self.n)),
+                                  beta=ca.DM(np.asarray(h.beta, float) * np.ones(self.n)))
         self.n_inner = int(sum(c.order for c in design.inner))
         #: controller state: inner-controller states, last measured angles, started flag
         self.nz = self.n_inner + self.n + 1
@@ -125,6 +131,8 @@ class CascadeController:
             ff += ca.DM(self.c_m) * omega
         if self._fric is not None:
             ff -= screw_nut_torque(omega, F1, F2, smoothing=self.band, **self._fric)
+        if self._harmonic is not None:
+            ff -= harmonic_drive_torque(omega, **self._harmonic)
         return ff
 
     def _build(self) -> ca.Function:

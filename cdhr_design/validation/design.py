@@ -87,7 +87,8 @@ class CascadeDesign:
     outer : PD + gravity gains: K_P [N/rad], K_D [N s/m] in the printed reading of eq. (3.16)
         (``outer_reading="cable"``) or [N m/rad], [N m s/rad] (``"joint"``)
     gravity_compensation : include g(q) in the outer law eq. (3.16)
-    friction_feedforward : add the screw-nut friction eq. (2.22) at the reference speed
+    friction_feedforward : add the screw-nut friction eq. (2.22) (or the harmonic-drive
+        friction eq. (5.1) of a chapter 5 robot) at the reference speed
     velocity_feedforward : add c_m omega for the actuator speed following the joints
     pulleys : optional joint number -> (theta [rad], torque [N m]) table of the verified
         net torque of a gravity-compensating pulley pair on that joint (in the model as a
