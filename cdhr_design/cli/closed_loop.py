@@ -163,6 +163,10 @@ def cmd_plan(args) -> int:
     scenario = load_scenario(args.scenario or args.example)
     plan = plan_kinematic(scenario, args.robot, dt=args.dt)
     print(plan.table())
+    from ..trajectory.clearance import link_clearance
+
+    clearance = link_clearance(scenario, plan.points)
+    print(clearance.table())
     result = None
     if args.optimise:
         from ..trajectory import OcpError, plan_optimal
@@ -181,6 +185,15 @@ def cmd_plan(args) -> int:
         print(f"open loop on the full model ({replay.model}): RMS "
               f"{1e3 * replay.rms_deviation:.2f} mm, max {1e3 * replay.max_deviation:.2f} mm "
               f"along the path, {1e3 * replay.target_deviation:.2f} mm at the target")
+        # the OCP constrains spheres and planes only: judge its replay against every
+        # obstacle (boxes and openings too) by the same dense check as the kinematic plan
+        from ..models.robots import chain_of
+        from ..trajectory import link_kinematics
+
+        kin = link_kinematics(chain_of(plan.robot), scenario.base)
+        stride = max(1, len(replay.q) // 2000)
+        replay_points = np.array([kin.points(qk) for qk in replay.q[::stride]])
+        print("open-loop replay: " + link_clearance(scenario, replay_points).table())
     closed = None
     if args.closed_loop:
         import shutil
@@ -210,7 +223,7 @@ def cmd_plan(args) -> int:
         (result.to_csv(args.out) if result is not None else plan.to_csv(args.out))
         print(f"wrote {args.out}")
     if args.json:
-        doc = {"kinematic": plan.to_dict()}
+        doc = {"kinematic": {**plan.to_dict(), "independent_clearance": clearance.to_dict()}}
         if result is not None:
             doc["optimal"] = result.to_dict()
         if closed is not None:
@@ -224,4 +237,4 @@ def cmd_plan(args) -> int:
             path = out / f"plan_{kind}.png"
             plan.plot(kind, path)
             print(f"wrote {path}")
-    return 0 if plan.passed else 3
+    return 0 if plan.passed and clearance.passed else 3

@@ -199,7 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     pn = sub.add_parser("plan", help="inspection trajectory: task-priority IK through a "
                         "scenario, optionally an optimal-control refinement")
     pn.add_argument("scenario", nargs="?", help="scenario TOML")
-    pn.add_argument("--example", help="built-in scenario (manhole_inspection)")
+    pn.add_argument("--example",
+                    help="built-in scenario (manhole_inspection, manhole_inspection_3d)")
     pn.add_argument("--robot", help="parameter set (default: the scenario's)")
     pn.add_argument("--dt", type=positive_float, default=0.01, help="IK step [s] (default 0.01)")
     pn.add_argument("--optimise", action="store_true",

@@ -44,7 +44,9 @@ from .ocp import (
 )
 from .scenario import (
     OBSTACLE_KINDS,
+    Box,
     Obstacle,
+    Opening,
     Plane,
     Scenario,
     ScenarioError,
@@ -57,7 +59,8 @@ __all__ = [
     "METHODS", "ElasticityComparison", "OcpError", "OcpResult", "OcpSettings", "OcpWeights",
     "TrackingReference", "elasticity_comparison", "plan_optimal", "tracking_reference",
     "IK_METHODS", "OBSTACLE_KINDS", "Check", "CheckpointReach", "IKGains", "KinematicPlan",
-    "LinkKinematics", "Obstacle", "Plane", "Scenario", "ScenarioError", "actuator_trajectory",
+    "Box", "LinkKinematics", "Obstacle", "Opening", "Plane", "Scenario", "ScenarioError",
+    "actuator_trajectory",
     "anchor_trajectory", "builtin_scenarios", "link_kinematics", "load_scenario",
     "plan_kinematic", "scenario_from_dict", "segment_closest_point", "segment_distance",
 ]

@@ -26,11 +26,19 @@ desired trajectory"):
    and tool) inside it: such a point is pulled back towards the centre (``-n_o``) when
    its depth ``r_o - |p_o - p_c|`` drops below ``d_act``; once deeper than the safety
    distance it is held inside (a convex sphere then holds the links between such points
-   too). Points outside an attractive sphere are free.
+   too). Points outside an attractive sphere are free. The solids of a 3-D scenario (boxes
+   and plates with a round opening, :mod:`cdhr_design.trajectory.scenario.shapes`) give
+   the same rows as a repulsive sphere, with ``p_o`` the link point of least signed
+   distance (a grid search along the link) and ``n_o`` the outward gradient of the exact
+   signed distance there.
 3. **End-effector tracking**: ``J_3`` the position Jacobian of the tool point, ``v_3 =
    v_ref + K_p (p_ref - p)`` (velocity feed-forward and position feedback) on the
    reference :meth:`Scenario.path`. For a planar chain both are reduced to the plane of
-   motion (the out-of-plane row of ``J_3`` is identically zero).
+   motion (the out-of-plane row of ``J_3`` is identically zero); for a spatial chain
+   (``spatial5_concept``) they are the three rows of the position.
+4. **Approach direction** (optional, ``IKGains.approach > 0``, method ``"recursive"``):
+   the tool axis (the unit vector of the last link) is turned towards the scenario's
+   target, in the null space of the three tasks above.
 
 Two solution methods (``method=``):
 
@@ -48,7 +56,7 @@ Two solution methods (``method=``):
   even when the tracking task already moves it away; clearances and checkpoints are not
   guaranteed. It is kept for comparison with the text.
 
-An optional fourth, lowest-priority posture task (``IKGains.posture``, off by default)
+An optional lowest-priority posture task (``IKGains.posture``, off by default)
 pulls the joints towards the middle of their ranges in the remaining null space.
 
 ``^#`` is a damped least-squares pseudo-inverse (singularity-robust inverse of Nakamura

@@ -13,7 +13,7 @@ from ...errors import InputError
 from ...models.routing import anchor_trajectory
 from ...params import Robot, load_robot
 from ..geometry import LinkKinematics, link_kinematics, segment_closest_point
-from ..scenario import Scenario, ScenarioError
+from ..scenario import SOLID_SECTIONS, Scenario, ScenarioError, closest_on_segments
 from .result import CheckpointReach, KinematicPlan
 from .settings import IK_METHODS, IKGains
 from .solvers import solve_eq11, solve_recursive
@@ -45,6 +45,9 @@ def _clearances(scenario: Scenario, pts: np.ndarray) -> dict[str, float]:
             _s, c = segment_closest_point(pts[i], pts[i + 1], ob.centre)
             vals.append(float(np.linalg.norm(c - ob.centre)) - ob.radius - ob.safety)
         out[ob.name] = min(vals)
+    for solid in scenario.solids:
+        _s, _c, dist, _n = closest_on_segments(solid, pts[:-1], pts[1:])
+        out[solid.name] = float(np.min(dist)) - solid.safety
     for pl in scenario.planes:
         out[pl.name] = float(np.min(pl.clearance(pts)))
     return out
@@ -59,6 +62,12 @@ def _check_upfront(scenario: Scenario, kin: LinkKinematics, q0: np.ndarray,
         if np.linalg.norm(base - ob.centre) < ob.radius + ob.safety:
             raise ScenarioError(f"{where}: [obstacles.{ob.name}] centre_m: the obstacle "
                                 "(with its safety distance) encloses the robot base at "
+                                f"{np.round(base, 3).tolist()} m")
+    for solid in scenario.solids:
+        if float(solid.clearance(base)) < 0:
+            raise ScenarioError(f"{where}: [{SOLID_SECTIONS[type(solid).__name__]}."
+                                f"{solid.name}] centre_m: the solid (with its safety "
+                                "distance) encloses the robot base at "
                                 f"{np.round(base, 3).tolist()} m")
     for pl in scenario.planes:
         if float(pl.clearance(base)) < 0:
@@ -142,6 +151,28 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
             vel.append(k_o * (d_act - clear))
             keys.append((ob.name, i))
         out_clear[ob.name] = best
+    for solid in scenario.solids:
+        # the same rows for a box or a plate opening: the link point of least clearance
+        # (grid search, :func:`closest_on_segments`) and the outward normal there
+        d_act = solid.safety + margin
+        s_all, c_all, dist_all, n_all = closest_on_segments(solid, pts[:-1], pts[1:])
+        out_clear[solid.name] = float(np.min(dist_all)) - solid.safety
+        cands = []
+        for i in range(n_links):
+            clear = float(dist_all[i])
+            if clear >= d_act + zone:
+                continue
+            s, c = float(s_all[i]), c_all[i]
+            row = n_all[i] @ ((1.0 - s) * jac[i] + s * jac[i + 1])
+            if cands and np.linalg.norm(cands[-1][1] - c) < _MERGE_DISTANCE:
+                if clear < cands[-1][0]:
+                    cands[-1] = (clear, c, row, cands[-1][3])
+                continue
+            cands.append((clear, c, row, i))
+        for clear, _c, row, i in cands:
+            rows.append(row)
+            vel.append(k_o * (d_act - clear))
+            keys.append((solid.name, i))
     for ob in scenario.attractive:
         # link end points inside the sphere are pulled back towards the centre near its
         # surface; clearance counts the points captured (once deeper than the safety)
@@ -170,6 +201,29 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
             vel.append(k_o * (d_act - float(dist[k])))
             keys.append((pl.name, int(k)))
     return rows, vel, keys
+
+
+def _approach_task(pts: np.ndarray, jac: np.ndarray, target: np.ndarray, gain: float,
+                   basis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the approach-direction task: the tool axis ``a`` (the unit vector of the last
+    link) turned towards the target ``F``.
+
+    ``a = (p_n - p_{n-1}) / L``, ``da/dq = (I - a a^T) (J_n - J_{n-1}) / L``; the desired
+    rate is ``gain (a_d - (a . a_d) a)`` with ``a_d = (F - p_n) / |F - p_n|`` (the part of
+    ``a_d`` normal to ``a``: zero when aligned). Reduced to the velocity space ``basis``
+    (the plane of motion of a planar chain). Returns (J_4 (r, n) in 1/rad, v_4 (r,) in
+    1/s).
+    """
+    link = pts[-1] - pts[-2]
+    length = float(np.linalg.norm(link))
+    axis = link / length
+    to_target = np.asarray(target, dtype=float) - pts[-1]
+    dist = float(np.linalg.norm(to_target))
+    want = axis if dist < 1e-9 else to_target / dist
+    proj = np.eye(3) - np.outer(axis, axis)
+    j4 = proj @ (jac[-1] - jac[-2]) / length
+    v4 = gain * (want - float(axis @ want) * axis)
+    return basis @ j4, basis @ v4
 
 
 #: most IK steps a plan may take (about 1 GB of histories for a 6-joint arm), refused
@@ -213,7 +267,7 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     ------
     ScenarioError
         Before planning, if a checkpoint or the path is beyond the reach of the robot or out
-        of its plane of motion, an obstacle or plane encloses the base, the robot has a
+        of its plane of motion, an obstacle, solid or plane encloses the base, the robot has a
         different number of joints, or ``q0`` is not at the first checkpoint or starts in
         collision.
 
@@ -229,6 +283,10 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     if not (dt > 0 and math.isfinite(dt)):
         raise InputError(f"dt must be a positive number of seconds, got {dt!r}")
     gains = gains or IKGains()
+    aim = gains.approach > 0 and scenario.target is not None
+    if gains.approach > 0 and method != "recursive":
+        raise InputError("IKGains.approach (the approach-direction task) needs "
+                         "method='recursive'")
     rob = _robot_of(scenario, robot)
     from ...models.robots import chain_of
 
@@ -255,7 +313,8 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     n_steps = int(math.ceil(steps))
     t = np.arange(n_steps + 1) * dt
     p_ref, v_ref = scenario.path(t)
-    names = [o.name for o in scenario.obstacles] + [p.name for p in scenario.planes]
+    names = ([o.name for o in scenario.obstacles] + [p.name for p in scenario.planes]
+             + [b.name for b in scenario.solids])
     qs = np.empty((n_steps + 1, n))
     qds = np.zeros((n_steps + 1, n))
     pts_all = np.empty((n_steps + 1, kin.n_points, 3))
@@ -288,7 +347,10 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
         v2 = np.array(vel)
         if method == "recursive":
             warm = np.array([key in enforced for key in keys], dtype=bool)
-            qd, mask = solve_recursive(h, v1, j2, v2, j3, v3, posture, gains, warm)
+            task4 = (_approach_task(pts, jac, scenario.target, gains.approach, basis)
+                     if aim else None)
+            qd, mask = solve_recursive(h, v1, j2, v2, j3, v3, posture, gains, warm,
+                                       task4=task4)
             enforced = {key for key, on in zip(keys, mask, strict=True) if on}
             n_used = len(enforced)
         else:

@@ -42,6 +42,10 @@ class IKGains:
         tasks of eq. (1.1) leave free (the minimum-norm solution lets the posture drift);
         0, the default, is the three-task scheme of the text, which the built-in task
         needs no more than.
+    approach : float
+        Gain of the optional approach-direction task, 1/s: the tool axis (the last link)
+        is turned towards the scenario's target, below the tracking task and above the
+        posture task (method ``"recursive"`` only). 0, the default, leaves it off.
     eps : float
         Singular-value threshold below which damping starts, m/rad.
     lambda_max : float
@@ -54,6 +58,7 @@ class IKGains:
     obstacle_speed: float = 0.1
     activation_margin: float = 0.05
     posture: float = 0.0
+    approach: float = 0.0
     eps: float = 0.05
     lambda_max: float = 0.05
 
@@ -63,8 +68,9 @@ class IKGains:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InputError(f"IKGains.{name}: expected a positive number, got {value!r}")
-        if not (isinstance(self.posture, int | float) and math.isfinite(self.posture)
-                and self.posture >= 0):
-            raise InputError(f"IKGains.posture: expected a non-negative number, got "
-                             f"{self.posture!r}")
+        for name in ("posture", "approach"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InputError(f"IKGains.{name}: expected a non-negative number, got "
+                                 f"{value!r}")
 

@@ -32,7 +32,8 @@ def damped_pinv(mat: np.ndarray, eps: float, lambda_max: float) -> tuple[np.ndar
 
 def solve_recursive(h: np.ndarray, v1: np.ndarray, j2: np.ndarray, v2: np.ndarray,
                      j3: np.ndarray, v3: np.ndarray, posture: np.ndarray | None,
-                     gains: IKGains, warm: np.ndarray | None = None
+                     gains: IKGains, warm: np.ndarray | None = None,
+                     task4: tuple[np.ndarray, np.ndarray] | None = None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """Exact task priority with the obstacle rows as lower bounds (primal active set).
 
@@ -41,7 +42,10 @@ def solve_recursive(h: np.ndarray, v1: np.ndarray, j2: np.ndarray, v2: np.ndarra
     (``n_o^T J qd < v_2``). Starting from ``warm`` (the rows enforced at the previous
     step), violated rows are added, then an enforced row is released when the solution
     without it satisfies it anyway. Keeping the set from step to step avoids chattering.
-    Returns the joint velocity (rad/s) and the enforced-row mask.
+    ``task4 = (J_4, v_4)``, optional, is a fourth task below the tracking task (the
+    approach direction), ``qd += (J_4 N_123)^# (v_4 - J_4 qd)`` with ``N_123`` the null
+    space of limits, enforced rows and tracking; the posture task then acts in what is
+    left. Returns the joint velocity (rad/s) and the enforced-row mask.
     """
     n = h.shape[0]
     qd1 = h * v1
@@ -56,8 +60,14 @@ def solve_recursive(h: np.ndarray, v1: np.ndarray, j2: np.ndarray, v2: np.ndarra
             n12 = n1 - proj2
         inv3, proj3 = damped_pinv(j3 @ n12, gains.eps, gains.lambda_max)
         qd = qd + inv3 @ (v3 - j3 @ qd)
+        n123 = n12 - proj3
+        if task4 is not None:
+            j4, v4 = task4
+            inv4, proj4 = damped_pinv(j4 @ n123, gains.eps, gains.lambda_max)
+            qd = qd + inv4 @ (v4 - j4 @ qd)
+            n123 = n123 - proj4
         if posture is not None:
-            qd = qd + (n12 - proj3) @ posture
+            qd = qd + n123 @ posture
         return qd
 
     m = v2.shape[0]

@@ -12,6 +12,8 @@ Modules, one job each:
 - :mod:`.model` -- :class:`Obstacle`, :class:`Plane`, :class:`Scenario` and its reference
   path (:meth:`Scenario.path`: the cubic spline through the checkpoints, traversed with a
   trapezoidal speed profile);
+- :mod:`.shapes` -- :class:`Box` and :class:`Opening` (a plate with a round hole, the
+  manhole of a 3-D scene): exact signed distances and the closest point of a link;
 - :mod:`.checks` -- validation, :class:`ScenarioError` (one line naming the file, the
   section and the key);
 - :mod:`.io` -- TOML loading with unit suffixes (``centre_m``, ``radius_mm``,
@@ -27,14 +29,19 @@ Every value inside is SI and in the world frame.
 from .checks import OBSTACLE_KINDS, ScenarioError, frozen_array, validate_scenario
 from .io import builtin_scenarios, load_scenario, scenario_from_dict
 from .model import Obstacle, Plane, Scenario
+from .shapes import SOLID_SECTIONS, Box, Opening, closest_on_segments
 
 __all__ = [
     "OBSTACLE_KINDS",
+    "SOLID_SECTIONS",
+    "Box",
     "Obstacle",
+    "Opening",
     "Plane",
     "Scenario",
     "ScenarioError",
     "builtin_scenarios",
+    "closest_on_segments",
     "frozen_array",
     "load_scenario",
     "scenario_from_dict",

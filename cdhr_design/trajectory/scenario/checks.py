@@ -121,8 +121,18 @@ def validate_scenario(sc: Any) -> None:
             fail(sec, "point_m", "expected finite numbers")
         if not (math.isfinite(pl.safety) and pl.safety >= 0):
             fail(sec, "safety_m", f"expected a non-negative distance, got {pl.safety}")
+    for solid in sc.solids:
+        section = {"Box": "boxes", "Opening": "openings"}.get(type(solid).__name__)
+        if section is None:
+            fail("scenario", "solids", f"expected boxes or openings, got "
+                 f"{type(solid).__name__}")
+        if solid.name in seen:
+            fail(f"{section}.{solid.name}", "name", "obstacle, plane and solid names must be "
+                 "unique")
+        seen.add(solid.name)
     object.__setattr__(sc, "obstacles", tuple(sc.obstacles))
     object.__setattr__(sc, "planes", tuple(sc.planes))
+    object.__setattr__(sc, "solids", tuple(sc.solids))
 
     q0 = np.array(sc.q0, dtype=float).reshape(-1)
     n = q0.shape[0]

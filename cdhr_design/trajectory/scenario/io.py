@@ -18,6 +18,7 @@ import numpy as np
 from ...params.io import ParameterError, read_toml
 from .checks import OBSTACLE_KINDS, ScenarioError
 from .model import Obstacle, Plane, Scenario
+from .shapes import Box, Opening
 
 __all__ = ["builtin_scenarios", "load_scenario", "scenario_from_dict"]
 
@@ -41,6 +42,11 @@ _SCHEMA: dict[str, dict[str, tuple[str, str, bool]]] = {
                   "safety": ("m", "scalar", False)},
     "planes": {"point": ("m", "vec3", True), "normal": ("1", "vec3", True),
                "safety": ("m", "scalar", False)},
+    "boxes": {"centre": ("m", "vec3", True), "half_size": ("m", "vec3", True),
+              "rpy": ("rad", "vec3", False), "safety": ("m", "scalar", False)},
+    "openings": {"centre": ("m", "vec3", True), "normal": ("1", "vec3", True),
+                 "hole_radius": ("m", "scalar", True), "outer_radius": ("m", "scalar", True),
+                 "thickness": ("m", "scalar", True), "safety": ("m", "scalar", False)},
     "joints": {"q_min": ("rad", "joint", True), "q_max": ("rad", "joint", True),
                "q0": ("rad", "joint", True), "qd_max": ("rad_s", "joint", True)},
 }
@@ -49,8 +55,9 @@ _TEXT: dict[str, dict[str, bool]] = {
                  "notes": False},
     "base": {}, "checkpoints": {"name": True}, "target": {"name": False},
     "obstacles": {"name": True, "kind": False}, "planes": {"name": True}, "joints": {},
+    "boxes": {"name": True}, "openings": {"name": True},
 }
-_ARRAYS_OF_TABLES = ("checkpoints", "obstacles", "planes")
+_ARRAYS_OF_TABLES = ("checkpoints", "obstacles", "planes", "boxes", "openings")
 
 
 def _keys(fld: str, quantity: str) -> list[str]:
@@ -136,9 +143,11 @@ def scenario_from_dict(doc: dict[str, Any], origin: str = "<scenario>") -> Scena
         Sections ``[scenario]`` (name, robot, speed_m_s, accel_m_s2), ``[base]``
         (position_m, rpy_rad), ``[[checkpoints]]`` (name, position_m), ``[target]``
         (name, position_m), ``[[obstacles]]`` (name, kind, centre_m, radius_m, safety_m),
-        ``[[planes]]`` (name, point_m, normal, safety_m) and ``[joints]`` (q_min_rad,
-        q_max_rad, q0_rad, qd_max_rad_s); other unit suffixes are accepted (``_mm``,
-        ``_deg`` ...).
+        ``[[planes]]`` (name, point_m, normal, safety_m), ``[[boxes]]`` (name, centre_m,
+        half_size_m, rpy_rad, safety_m), ``[[openings]]`` (name, centre_m, normal,
+        hole_radius_m, outer_radius_m, thickness_m, safety_m) and ``[joints]``
+        (q_min_rad, q_max_rad, q0_rad, qd_max_rad_s); other unit suffixes are accepted
+        (``_mm``, ``_deg`` ...).
     origin : str
         Name used in error messages.
 
@@ -150,7 +159,9 @@ def scenario_from_dict(doc: dict[str, Any], origin: str = "<scenario>") -> Scena
     Raises
     ------
     ScenarioError
-        One line naming ``origin``, the section and the key of the first problem.
+        One line naming ``origin``, the section and the key of the first problem; also
+        when a checkpoint lies inside an obstacle, a solid or a plane's forbidden side
+        (within its safety distance: it can never be reached with clearance).
     """
     for section in doc:
         if section not in _SCHEMA:
@@ -195,22 +206,55 @@ def scenario_from_dict(doc: dict[str, Any], origin: str = "<scenario>") -> Scena
                                 f"vector, got {pl['normal'].tolist()}")
         planes.append(Plane(name=pl["name"], point=pl["point"], normal=pl["normal"],
                             safety=pl.get("safety", 0.0)))
+    solids: list[Box | Opening] = []
+    try:
+        for bx in parsed.get("boxes", []):
+            solids.append(Box(name=bx["name"], centre=bx["centre"], half_size=bx["half_size"],
+                              rotation=_rpy(bx.get("rpy", np.zeros(3))),
+                              safety=bx.get("safety", 0.0)))
+        for op in parsed.get("openings", []):
+            solids.append(Opening(name=op["name"], centre=op["centre"], normal=op["normal"],
+                                  hole_radius=op["hole_radius"],
+                                  outer_radius=op["outer_radius"],
+                                  thickness=op["thickness"], safety=op.get("safety", 0.0)))
+    except ScenarioError as exc:
+        raise ScenarioError(f"{origin}: {exc}") from None
     cps = parsed["checkpoints"]
     if len(cps) < 2:
         raise ScenarioError(f"{origin}: [checkpoints] position_m: expected at least 2 "
                             f"checkpoints, got {len(cps)}")
     joints = parsed["joints"]
     target = parsed.get("target")
-    return Scenario(
+    sc = Scenario(
         name=head["name"], robot=head.get("robot", "planar6_ansaldo"), base=base,
         checkpoints=np.array([c["position"] for c in cps]),
         checkpoint_names=tuple(c["name"] for c in cps),
         target=None if target is None else target["position"],
         target_name=(target or {}).get("name", "F"),
         speed=head["speed"], accel=head["accel"], obstacles=tuple(obstacles),
-        planes=tuple(planes), q_min=joints["q_min"], q_max=joints["q_max"],
-        q0=joints["q0"], qd_max=joints["qd_max"], description=head.get("description", ""),
-        source=head.get("source", ""), notes=head.get("notes", ""), origin=origin)
+        planes=tuple(planes), solids=tuple(solids), q_min=joints["q_min"],
+        q_max=joints["q_max"], q0=joints["q0"], qd_max=joints["qd_max"],
+        description=head.get("description", ""), source=head.get("source", ""),
+        notes=head.get("notes", ""), origin=origin)
+    _check_checkpoints_free(sc)
+    return sc
+
+
+def _check_checkpoints_free(sc: Scenario) -> None:
+    """A checkpoint of a scenario file within the safety distance of a repulsive sphere, a
+    solid or a plane can never be reached with clearance: refuse it (section 1.2.2,
+    eq. (1.4)). Scenarios built in code are planned and report such a checkpoint as not
+    reached instead."""
+    keep_out = [(o, "obstacles") for o in sc.repulsive] + [
+        (s, "boxes" if isinstance(s, Box) else "openings") for s in sc.solids] + [
+        (p, "planes") for p in sc.planes]
+    for name, c in zip(sc.checkpoint_names, sc.checkpoints, strict=True):
+        for ob, section in keep_out:
+            clear = float(ob.clearance(c))
+            if clear < 0.0:
+                raise ScenarioError(f"{sc.origin}: [checkpoints.{name}] position_m: inside "
+                                    f"[{section}.{ob.name}] ({-clear:.4f} m within its "
+                                    "safety distance)")
 
 
 def builtin_scenarios() -> list[str]:

@@ -23,6 +23,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from ...errors import InputError
 from .checks import ScenarioError, frozen_array, validate_scenario
+from .shapes import Box, Opening
 
 __all__ = ["Obstacle", "Plane", "Scenario"]
 
@@ -155,6 +156,10 @@ class Scenario:
         Spherical obstacles.
     planes : tuple of Plane
         Planes (ground, ceiling).
+    solids : tuple of Box or Opening
+        Repulsive solids in space besides the spheres (:mod:`.shapes`): boxes and plates
+        with a round opening (a manhole in a wall), TOML ``[[boxes]]`` and
+        ``[[openings]]``.
     q_min, q_max : numpy.ndarray
         (n,) joint limits, rad (``q_min < q_max``; eq. (1.2) uses ``|q_i| <= q_i,max``).
     q0 : numpy.ndarray
@@ -180,6 +185,7 @@ class Scenario:
     accel: float = 0.1
     obstacles: tuple[Obstacle, ...] = ()
     planes: tuple[Plane, ...] = ()
+    solids: tuple[Box | Opening, ...] = ()
     q_min: np.ndarray = field(default_factory=lambda: np.zeros(0))
     q_max: np.ndarray = field(default_factory=lambda: np.zeros(0))
     q0: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -208,6 +214,12 @@ class Scenario:
     def attractive(self) -> tuple[Obstacle, ...]:
         """The attractive obstacles."""
         return tuple(o for o in self.obstacles if o.kind == "attractive")
+
+    @property
+    def keep_out(self) -> tuple[Obstacle | Box | Opening, ...]:
+        """Everything the robot must keep ``safety`` outside of: the repulsive spheres and
+        the solids (each with ``name``, ``safety`` and ``clearance(points)`` in m)."""
+        return self.repulsive + tuple(self.solids)
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again).
