@@ -136,8 +136,7 @@ def cached(name: str, key_parts: tuple, fn: Callable[..., Any], *args,
             path.unlink(missing_ok=True)
     out = fn(*args)
     try:
-        with ca.global_pickle_context():   # CasADi expressions serialise inside one
-            data = pickle.dumps(out, protocol=5)
+        data = _dumps(out)
     except Exception:             # not picklable (CasADi raises a bare Exception): not kept
         return out, key, False
     try:
@@ -160,6 +159,38 @@ def _prune(path: Path) -> None:
                      reverse=True)
     for old in entries[KEEP:]:
         old.unlink(missing_ok=True)
+
+
+def _state_space(A, B, C, D, dt, inputs, outputs, states, name):
+    """A python-control StateSpace rebuilt from its matrices and signal names."""
+    import control
+
+    return control.ss(A, B, C, D, dt, inputs=inputs, outputs=outputs, states=states,
+                      name=name)
+
+
+def _reduce_state_space(sys_):
+    # python-control 0.10 keeps local lambdas in a StateSpace, which pickle refuses
+    return _state_space, (sys_.A, sys_.B, sys_.C, sys_.D, sys_.dt, sys_.input_labels,
+                          sys_.output_labels, sys_.state_labels, sys_.name)
+
+
+def _dumps(obj) -> bytes:
+    """``obj`` pickled: CasADi expressions inside CasADi's pickle context, python-control
+    state-space systems by their matrices and signal names."""
+    import copyreg
+    import io
+
+    buf = io.BytesIO()
+    pickler = pickle.Pickler(buf, protocol=5)
+    table = copyreg.dispatch_table.copy()
+    control = sys.modules.get("control")
+    if control is not None:
+        table[control.StateSpace] = _reduce_state_space
+    pickler.dispatch_table = table
+    with ca.global_pickle_context():
+        pickler.dump(obj)
+    return buf.getvalue()
 
 
 def result_cache_info() -> ResultCacheInfo:

@@ -88,3 +88,24 @@ def test_only_the_newest_entries_per_computation_are_kept(cache):
         rc.cached("demo", (k,), fn, float(k))
     assert rc.result_cache_info().entries == rc.KEEP
     assert rc.cached("demo", (rc.KEEP + 2,), fn, 0.0)[2]        # the newest survived
+
+
+def test_state_space_systems_round_trip(cache):
+    """python-control's StateSpace (which pickle refuses in 0.10: local lambdas) is kept
+    by its matrices and names: the same frequency response after the round trip."""
+    import control
+
+    def build():
+        return {"plant": control.ss([[-1.0, 2.0], [0.0, -3.0]], [[0.0], [1.0]],
+                                    [[1.0, 0.0]], [[0.5]], inputs="u", outputs="y",
+                                    name="demo"),
+                "discrete": control.ss([[0.9]], [[1.0]], [[0.2]], [[0.0]], 0.005)}
+
+    first, _, _ = rc.cached("lti", (), build)
+    again, _, hit = rc.cached("lti", (), build)
+    assert hit and again["plant"].input_labels == ["u"] and again["discrete"].dt == 0.005
+    w = np.logspace(-2, 2, 30)
+    for k in first:
+        np.testing.assert_allclose(control.frequency_response(again[k], w).complex,
+                                   control.frequency_response(first[k], w).complex,
+                                   rtol=1e-14)

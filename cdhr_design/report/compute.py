@@ -239,7 +239,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         full = section("build", None, robots.build, robot)     # exact friction law, 2.40
         x_rest, q_rest, forces, modes = section("rest_pose_and_modes", (robot,),
                                                 _rest_and_modes, full, robot)
-        step = section("step_simulation", (robot, q_rest, step_joint, voltage, fast),
+        step = section("step_simulation", (robot, step_joint, voltage, fast,
+                                           keys["rest_pose_and_modes"]),
                        _step_run, robot, q_rest, step_joint, voltage, fast)
         inner = section("inner_loops", (robot, fast), inner_loop_designs, robot, fast)
         samples = 4 if fast else 200
