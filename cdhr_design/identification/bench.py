@@ -7,8 +7,10 @@ samples at the rates of appendix C.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ..models import actuator as act
@@ -73,33 +75,54 @@ def harmonic_bench(robot: Robot | str = "gear_joint_bench", *,
     alpha = float(h.alpha[0]) if alpha is None else alpha
     beta = float(h.beta[0]) if beta is None else beta
     m = robot.motor
-    a = act.actuator(1, resistance=m.resistance[:1], inductance=m.inductance[:1],
-                     torque_constant=m.torque_constant[:1], inertia=robot.motor_inertia[:1],
-                     damping=m.damping[:1], ratio=robot.transmission_ratio[:1],
-                     kind="torque_mode", kp=robot.driver.kp[:1], ki=robot.driver.ki[:1])
+    levels = list(setpoints)
+    if both_directions:
+        levels = [-v for v in levels[::-1]] + levels
+    # the noise-free run depends on these numbers only (not on the seed): kept per process
+    key = (tuple(float(v) for v in levels), float(dwell), float(rate), float(alpha),
+           float(beta), *(float(np.asarray(v, float).ravel()[0]) for v in (
+               m.resistance, m.inductance, m.torque_constant, robot.motor_inertia, m.damping,
+               robot.transmission_ratio, robot.driver.kp, robot.driver.ki,
+               robot.driver.current_max)))
+    t, speed, torque = _harmonic_run(key)
+    rng = np.random.default_rng(seed)
+    n = len(t)
+    cols = {"time_s": t.copy(),
+            "speed_rad_s": speed + speed_noise * rng.standard_normal(n),
+            "torque_Nm": torque + torque_noise * rng.standard_normal(n)}
+    return BenchLog("harmonic", cols, {"alpha": alpha, "beta": beta}, rate)
+
+
+@functools.lru_cache(maxsize=8)
+def _harmonic_run(key: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The noise-free velocity sweep of :func:`harmonic_bench`: (t, speed, torque), read
+    only. ``key``: set-point levels [rad/s], dwell [s], rate [Hz], alpha, beta, and the
+    motor's R, L, k_m, J_m, c_m, N_t and the driver's kp, ki, i_max (joint 1)."""
+    levels, dwell, rate, alpha, beta, res_, ind, k_m, j_m, c_m, ratio, kp, ki, i_max = key
+    def one(v):
+        return np.array([v])
+
+    a = act.actuator(1, resistance=one(res_), inductance=one(ind), torque_constant=one(k_m),
+                     inertia=one(j_m), damping=one(c_m), ratio=one(ratio), kind="torque_mode",
+                     kp=one(kp), ki=one(ki))
     sys_ = assemble("harmonic_bench", [a, fri.harmonic_friction(1, alpha=alpha, beta=beta),
                                        free_end(1, name="nut")],
                     bonds=[("actuator.cable", "nut.port"),
                            ("actuator.friction", "friction.motor")])
-    levels = list(setpoints)
-    if both_directions:
-        levels = [-v for v in levels[::-1]] + levels
     t_final = dwell * len(levels)
 
     def setpoint(t):
         return float(levels[min(int(t / dwell), len(levels) - 1)])
 
     dt = 1.0 / rate
-    ctrl = _VelocityPI(setpoint, kp=5e-3, ki=0.1, dt=dt,
-                       limit=float(m.torque_constant[0] * robot.driver.current_max[0]))
+    ctrl = _VelocityPI(setpoint, kp=5e-3, ki=0.1, dt=dt, limit=float(k_m * i_max))
     res = simulate(sys_, t_final, controller=ctrl, rate=rate, rtol=1e-7, atol=1e-10,
                    outputs=["actuator.speed", "actuator.torque"])
-    rng = np.random.default_rng(seed)
-    n = len(res.t)
-    cols = {"time_s": res.t,
-            "speed_rad_s": res.output("actuator.speed") + speed_noise * rng.standard_normal(n),
-            "torque_Nm": res.output("actuator.torque") + torque_noise * rng.standard_normal(n)}
-    return BenchLog("harmonic", cols, {"alpha": alpha, "beta": beta}, rate)
+    out = (np.asarray(res.t, float), np.asarray(res.output("actuator.speed"), float),
+           np.asarray(res.output("actuator.torque"), float))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
 def trapezoid(q0: float, q1: float, vmax: float, amax: float, dt: float):
@@ -172,8 +195,8 @@ def bushing_bench(robot: Robot | str = "gear_joint_bench", *, setpoints=(0.9, -0
             b = np.where(q[m] >= co[c], co[bh], co[bl])
             force[m] = (tp + co[a]) / (1 - b * s)       # F = T_p + a + b F s
         # check with the model law itself
-        law = np.array([float(fri.bushing_force(f, qq, vv, **co))
-                        for f, qq, vv in zip(force[::97], q[::97], slide[::97], strict=True)])
+        law = np.asarray(fri.bushing_force(ca.DM(force[::97]), ca.DM(q[::97]),
+                                           ca.DM(slide[::97].astype(float)), **co)).ravel()
         assert np.allclose(force[::97], tp + law)
         cols[f"force{k}_N"] = force + force_noise * rng.standard_normal(len(q))
         shift = float(force.mean()) - tp

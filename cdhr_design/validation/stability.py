@@ -26,6 +26,8 @@ while it moves -- what a slow path sees pose by pose.
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import casadi as ca
@@ -145,6 +147,30 @@ class ClosedLoopModes(Result):
         return plot_modes(self, path, **kw)
 
 
+#: period map -> the map with its Jacobian, for the last few period maps built (the
+#: symbolic Jacobian of a six-joint period map takes tens of seconds; a design linearised
+#: again -- the same controllers on the same plant -- reuses it)
+_MAPS: OrderedDict[str, ca.Function] = OrderedDict()
+_MAPS_KEPT = 4
+
+
+def _map_with_jacobian(period: ca.Function, ns: int) -> ca.Function:
+    """``map(s, rw) -> (period(s, rw), d period / d s)``, kept per period map (keyed by
+    the SHA-256 of its serialisation: equal maps, however they were built, share it)."""
+    key = hashlib.sha256(period.serialize().encode()).hexdigest()
+    if key in _MAPS:
+        _MAPS.move_to_end(key)
+        return _MAPS[key]
+    s = ca.MX.sym("s", ns)
+    rw = ca.MX.sym("rw", period.size1_in(1))
+    nxt = period(s, rw)[0]
+    fun = ca.Function("map", [s, rw], [nxt, ca.jacobian(nxt, s)])
+    _MAPS[key] = fun
+    while len(_MAPS) > _MAPS_KEPT:
+        _MAPS.popitem(last=False)
+    return fun
+
+
 class Linearisation:
     """The period map of a design on a plant (frictionless drive, linearisable hardware:
     :data:`LINEARISED_HARDWARE`), built
@@ -174,11 +200,7 @@ class Linearisation:
         self.dt = 1.0 / design.rate
         period = period_function(self.system, self.ctrl.function, self.ctrl.measurements,
                                  self.dt, substeps)
-        ns = self.system.nx + self.ctrl.nz
-        s = ca.MX.sym("s", ns)
-        rw = ca.MX.sym("rw", period.size1_in(1))
-        nxt = period(s, rw)[0]
-        self.map = ca.Function("map", [s, rw], [nxt, ca.jacobian(nxt, s)])
+        self.map = _map_with_jacobian(period, self.system.nx + self.ctrl.nz)
         self.n_rw = period.size1_in(1)
         names = list(self.system.state_names)
         n = self.plant.n_joints
@@ -448,16 +470,30 @@ def stable_interval(phi1: np.ndarray, slope: np.ndarray, scale_max: float,
             inside, outside = (mid, outside) if stable(mid) else (inside, mid)
         return inside
 
-    ok = np.array([stable(k) for k in grid])
-    if not ok.any():
+    # Only the stable run of grid values nearest to k = 1 and its two neighbours decide
+    # the result: the grid is evaluated from the value nearest to 1 outwards (in order of
+    # distance, the lower one first on a tie, as argmin over the whole grid would pick),
+    # and the run is walked to its ends -- the same evaluations at the same k, fewer of them.
+    ok: dict[int, bool] = {}
+
+    def ok_at(i):
+        if i not in ok:
+            ok[i] = stable(grid[i])
+        return ok[i]
+
+    dist = np.abs(grid - 1.0)
+    near = None
+    for i in np.argsort(dist, kind="stable"):
+        if ok_at(int(i)):
+            near = int(i)
+            break
+    if near is None:
         return float("nan"), float("nan")
-    idx = np.flatnonzero(ok)
-    near = idx[np.argmin(np.abs(grid[idx] - 1.0))]
     a = near
-    while a > 0 and ok[a - 1]:
+    while a > 0 and ok_at(a - 1):
         a -= 1
     b = near
-    while b < len(grid) - 1 and ok[b + 1]:
+    while b < len(grid) - 1 and ok_at(b + 1):
         b += 1
     lower = edge(grid[a], grid[a - 1] if a > 0 else 0.0)
     upper = grid[b] if b == len(grid) - 1 else edge(grid[b], grid[b + 1])

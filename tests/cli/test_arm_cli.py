@@ -17,7 +17,6 @@ from cdhr_design.validation.arm import read_poses
 from cdhr_design.validation.design import (
     load_inner_controllers,
     load_outer_gains,
-    synthesised_design,
 )
 
 
@@ -55,10 +54,10 @@ def test_pose_files_checked_by_row_and_column(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def arm_file(tmp_path_factory):
+def arm_file(tmp_path_factory, rig_design_riccati):
     """A file in the 'synth arm --out' layout holding the rig's per-joint design with
     outer gains 400 and 30 (not the B.13 defaults)."""
-    d = synthesised_design("two_link_rig", synthesis="riccati")
+    d = rig_design_riccati      # synthesised_design("two_link_rig", synthesis="riccati")
     path = tmp_path_factory.mktemp("arm") / "arm.json"
     inner = [{"joint": c.joint,
               "discrete": state_space_json(control.ss(c.A, c.B, c.C, c.D, c.dt))}

@@ -59,7 +59,7 @@ def test_ch4_pulley_acceptance(tmp_path, capsys):
     assert "Table 4.2" in capsys.readouterr().out
 
 
-def test_ch3_inner_loop_reproduces_table_b3(capsys):
+def test_ch3_inner_loop_reproduces_table_b3(capsys, shared_results):
     """The paper's controllers B.11/B.12 on our real plant give Table B.3 within the
     stated tolerances, and meet every Table 3.1 requirement."""
     study = _load("ch3_inner_loop")
@@ -72,7 +72,7 @@ def test_ch3_inner_loop_reproduces_table_b3(capsys):
     assert "Table B.3" in capsys.readouterr().out
 
 
-def test_ch3_inner_loop_synthesis_beside_the_paper(capsys):
+def test_ch3_inner_loop_synthesis_beside_the_paper(capsys, shared_results):
     """The synthesised controllers meet Table 3.1 (full, reduced, parameter box); on the
     printed weights our level is within 1 % of python-control's Riccati hinfsyn on the
     regularised plant and not above the paper's controllers' (the SDP alone, whose level
@@ -91,7 +91,7 @@ def test_ch3_inner_loop_synthesis_beside_the_paper(capsys):
     assert "Printed weights: ours" in capsys.readouterr().out
 
 
-def test_ch3_cascade_table_3_2_side_by_side(capsys):
+def test_ch3_cascade_table_3_2_side_by_side(capsys, shared_results):
     """Table 3.2 beside ours on the nonlinear rig: the loop is bounded and settles, and the
     study's explanation holds: at constant velocity the position error is the force error
     through the outer stiffness K_P (3.16 as printed, 225 N/rad), within a factor 1.5.
@@ -125,7 +125,7 @@ def test_ch4_pulley_in_the_loop(capsys):
     assert "least N_g within i_n" in capsys.readouterr().out
 
 
-def test_ch2_cable_damping_decides_the_per_joint_verdict():
+def test_ch2_cable_damping_decides_the_per_joint_verdict(shared_results):
     """studies/ch2_cable_damping.py: the per-joint design (B.13) on the coupled arm at
     four manhole poses is unstable at tau_d = 5e-4 s (stable scales end below 1; the
     issue measured 0.62) and stable with margin at 2e-3 s (the issue: up to 2.72); and a

@@ -3,8 +3,6 @@ verification on the real plant."""
 
 from __future__ import annotations
 
-import functools
-
 import control
 import numpy as np
 import pytest
@@ -24,10 +22,11 @@ def _close(gen, k):
     return control.ss(acl, bcl, ccl, d11 + d12 @ dk @ d21)
 
 
-@functools.cache
-def _paper_design(joint):
-    """Design on the printed weights B.5-B.10, shared by the tests of this module."""
-    return design_inner_loop("planar6_ansaldo", joint, weights_kind="paper", robust=False)
+def _paper_design(shared, joint):
+    """Design on the printed weights B.5-B.10, shared by the tests of this module and
+    studies/ch3_inner_loop.py's test (tests/conftest.py: computed once per process)."""
+    return shared.design_inner_loop("planar6_ansaldo", joint, weights_kind="paper",
+                                    robust=False)
 
 
 def _riccati_reference(gen, delta=1e-3, rtol=1e-5):
@@ -70,12 +69,12 @@ def _riccati_reference(gen, delta=1e-3, rtol=1e-5):
 
 
 @pytest.fixture(scope="module")
-def design():
-    return _paper_design(5)
+def design(shared):
+    return _paper_design(shared, 5)
 
 
 @pytest.mark.parametrize("joint", [5, 6])
-def test_printed_weights_reach_the_riccati_optimum_and_table_3_1(joint):
+def test_printed_weights_reach_the_riccati_optimum_and_table_3_1(joint, shared):
     """Issue 13: with B.5-B.10 as printed, the synthesised level is within 1 % of the
     Riccati optimum (measured 1.1020 vs 1.1034 (J5), 1.1224 vs 1.1194 (J6)) whatever the SDP
     solver's version, and the reduced controller meets every Table 3.1 line on the real
@@ -83,7 +82,7 @@ def test_printed_weights_reach_the_riccati_optimum_and_table_3_1(joint):
     from cdhr_design.synthesis.hinf import METHODS, STATUSES
     from cdhr_design.synthesis.inner import mixed_sensitivity_plant
 
-    des = _paper_design(joint)
+    des = _paper_design(shared, joint)
     syn = des.synthesis
     assert syn.method in METHODS and syn.solver_status in STATUSES and syn.passed
     gen, _ = mixed_sensitivity_plant(des.nominal, des.weights, None, paper=True)
@@ -129,8 +128,9 @@ def test_reduce_fast_modes_is_exact_on_separated_dynamics():
 
 
 @pytest.fixture(scope="module", params=[5, 6])
-def derived(request):
-    return design_inner_loop("planar6_ansaldo", request.param)
+def derived(request, shared):
+    """The derived-weights design (shared with the report section's and the study's tests)."""
+    return shared.design_inner_loop("planar6_ansaldo", request.param)
 
 
 def test_derived_design_meets_every_requirement_on_the_real_plant(derived):

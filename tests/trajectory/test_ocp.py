@@ -76,6 +76,12 @@ def solutions(reference):
     return {m: ocp.plan_optimal(reference, intervals=N, method=m) for m in ocp.METHODS}
 
 
+@pytest.fixture(scope="module")
+def linear(reference):
+    """Collocation with piecewise-linear voltages (two tests below read it)."""
+    return ocp.plan_optimal(reference, intervals=N, hold="linear")
+
+
 def test_transcriptions_reach_the_same_optimum(solutions):
     """Collocation and multiple shooting with the same Radau IIA scheme (degree 3, one
     step per interval) discretise the same problem: one keeps the stage states as NLP
@@ -93,7 +99,7 @@ def test_transcriptions_reach_the_same_optimum(solutions):
     assert col.rms_deviation < 2e-4           # 0.2 mm predicted RMS deviation
 
 
-def test_collocation_and_rk4_shooting_converge_to_the_same_optimum(reference):
+def test_collocation_and_rk4_shooting_converge_to_the_same_optimum(reference, linear):
     """Two different discretisations of the same OCP with piecewise-linear voltages:
     Radau IIA collocation (degree 3, one step per 0.8 s interval) and multiple shooting
     with 100 explicit RK4 steps per interval (8 ms: inside RK4's stability region for the
@@ -101,7 +107,7 @@ def test_collocation_and_rk4_shooting_converge_to_the_same_optimum(reference):
     voltages within 0.13 V, joints within 2.2e-5 rad, end effector within 1.5 um. With
     held voltages they do not agree: the steps excite cable-link modes that RK4 resolves
     and the coarse Radau step damps (see the resimulation test)."""
-    col = ocp.plan_optimal(reference, intervals=N, hold="linear")
+    col = linear
     rk4 = ocp.plan_optimal(reference, intervals=N, hold="linear", method="multiple-shooting",
                            integrator="rk4", substeps=100)
     assert rk4.solver_status == "Solve_Succeeded"
@@ -111,12 +117,12 @@ def test_collocation_and_rk4_shooting_converge_to_the_same_optimum(reference):
     assert np.max(np.abs(rk4.ee - col.ee)) < 1e-5
 
 
-def test_resimulation_matches_the_prediction_on_the_planning_model(reference, solutions):
+def test_resimulation_matches_the_prediction_on_the_planning_model(reference, solutions,
+                                                                  linear):
     """The voltages run open loop (CVODES, 200 Hz samples) on the model planned with
     reproduce the predicted end effector: within 0.1 mm for the piecewise-linear voltage
     (measured 0.03 mm), within 0.5 mm for the held one (measured 0.3 mm: the voltage
     steps excite the cable-link modes, which the 0.8 s grid does not resolve)."""
-    linear = ocp.plan_optimal(reference, intervals=N, hold="linear")
     for res, tol in ((linear, 1e-4), (solutions["collocation"], 5e-4)):
         run = res.resimulate(res.model)
         k = np.searchsorted(run.t, res.t - 1e-9)

@@ -128,15 +128,16 @@ def test_known_bad_designs_fail_naming_the_requirement(setting):
     assert "per_joint_start" in res.to_dict()["verification"]
 
 
-def test_rig_meets_table_3_2_with_the_arm_design():
+def test_rig_meets_table_3_2_with_the_arm_design(shared_results):
     """Two-link rig, Table 3.2 move, the arm-designed cascade (inner loops tuned on the
     coupled rig, outer stiffness from the requirements): the validator's default
     requirements (Table 3.2's experiment column rounded up) all pass (measured: e_q 6.0e-4
     rad accelerating against the experiment's 4.9e-3, 3.9e-4 at constant velocity against
     1.4e-3); B.13 as printed leaves 1.2e-2 rad (studies/ch3_cascade.py keeps that reading)."""
     from cdhr_design.validation.trajectory import JointTrajectory
-    from cdhr_design.validation.validator import validate
 
+    # the design and its run are those of studies/ch3_cascade.py (tests/conftest.py)
+    arm_design, validate = shared_results.arm_design, shared_results.validate
     move = JointTrajectory.table_3_2(2)
     along = move.samples(move.hold + np.linspace(0.0, move.move_time, 6))[:, :2]
     lo, hi = move.q_range

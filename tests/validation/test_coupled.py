@@ -10,15 +10,15 @@ import pytest
 
 from cdhr_design.validation.arm import coupled_gain_margin
 from cdhr_design.validation.coupled import coupled_models
-from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.stability import Linearisation, inner_gain_margin
 
 POSES = np.array([[0.3, 0.1], [-0.4, 0.6], [0.0, 0.0]])
 
 
 @pytest.fixture(scope="module")
-def design():
-    return synthesised_design("two_link_rig", synthesis="riccati")
+def design(rig_design_riccati):
+    """synthesised_design("two_link_rig", synthesis="riccati"), built once per session."""
+    return rig_design_riccati
 
 
 def test_spectral_radius_matches_period_map(design):

@@ -9,7 +9,6 @@ from cdhr_design.models.robots import chain_of
 from cdhr_design.params import load_robot
 from cdhr_design.trajectory.closed_loop import closed_loop_replay
 from cdhr_design.trajectory.ocp import TrackingReference
-from cdhr_design.validation.design import synthesised_design
 from cdhr_design.validation.trajectory import JointTrajectory, PathTrajectory, TrajectoryError
 from cdhr_design.validation.validator import validate
 
@@ -24,8 +23,9 @@ def _as_path(traj: JointTrajectory, **kw) -> PathTrajectory:
 
 
 @pytest.fixture(scope="module")
-def design():
-    return synthesised_design("two_link_rig")
+def design(rig_design):
+    """The rig's synthesised cascade (built once per session: tests/conftest.py)."""
+    return rig_design
 
 
 def test_path_reference_follows_its_samples_and_phases_partition_the_run():

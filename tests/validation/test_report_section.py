@@ -8,12 +8,13 @@ from types import SimpleNamespace
 from cdhr_design.params import load_robot
 from cdhr_design.report.compute import validation_runs
 from cdhr_design.report.html import _validation_html
-from cdhr_design.synthesis.inner import design_inner_loop
 
 
-def test_validation_section_computes_and_renders():
+def test_validation_section_computes_and_renders(shared_results):
+    """(The J5/J6 designs and the rig's arm design are shared with tests/synthesis/
+    test_inner.py and the ch3 studies' tests: tests/conftest.py.)"""
     robot = load_robot("planar6_ansaldo")
-    inner = tuple(design_inner_loop(robot, j) for j in (5, 6))
+    inner = tuple(shared_results.design_inner_loop(robot, j) for j in (5, 6))
     v = validation_runs(load_robot("two_link_rig"), inner, samples=4)
     nom, pul, cl = v["nominal"], v["with_pulley"], v["closed_loop_robustness"]
     assert cl.n == 4 and cl.n_failed == 0

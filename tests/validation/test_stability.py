@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cdhr_design.simulation.sampled import simulate_sampled
-from cdhr_design.validation.design import ValidationError, synthesised_design
+from cdhr_design.validation.design import ValidationError
 from cdhr_design.validation.stability import (
     Linearisation,
     closed_loop_modes,
@@ -22,8 +22,9 @@ POSE = np.array([0.3, 0.1])
 
 
 @pytest.fixture(scope="module")
-def design():
-    return synthesised_design("two_link_rig")
+def design(rig_design):
+    """The rig's synthesised cascade (built once per session: tests/conftest.py)."""
+    return rig_design
 
 
 def perturbed_run(lin: Linearisation, q, duration: float, kick: float = 1e-4):

@@ -14,7 +14,6 @@ from cdhr_design.validation.design import (
     CascadeDesign,
     InnerController,
     load_inner_controllers,
-    synthesised_design,
 )
 from cdhr_design.validation.hardware import HardwareModel, Sensors
 from cdhr_design.validation.trajectory import JointTrajectory, TrajectoryError
@@ -25,8 +24,9 @@ SHORT = JointTrajectory(np.zeros(2), np.full(2, 0.1), 0.02, 0.01, hold=0.5, rest
 
 
 @pytest.fixture(scope="module")
-def design():
-    return synthesised_design("two_link_rig")
+def design(rig_design):
+    """The rig's synthesised cascade (built once per session: tests/conftest.py)."""
+    return rig_design
 
 
 @pytest.fixture(scope="module")
@@ -251,7 +251,7 @@ def test_symbolic_material_model_equals_the_numeric_one(design):
                        rtol=1e-12, atol=1e-12)
 
 
-def test_no_run_exceeds_the_drivers_current_limit():
+def test_no_run_exceeds_the_drivers_current_limit(rig_design_riccati):
     """A torque-mode driver holds its current limit.  The rig with three times its inner
     gains (unstable, saturating): with 3 RODAS3 steps per period the fixed step stepped
     over the driver's voltage saturation and showed 27 A against 8.32 A; the validator
@@ -260,7 +260,7 @@ def test_no_run_exceeds_the_drivers_current_limit():
     CVODES within 5 %."""
     from cdhr_design.validation.validator import current_allowance
 
-    d = synthesised_design("two_link_rig", synthesis="riccati")
+    d = rig_design_riccati      # synthesised_design("two_link_rig", synthesis="riccati")
     bad = d.with_(inner=tuple(c.scaled(3.0) for c in d.inner))
     move = JointTrajectory(np.zeros(2), np.full(2, 0.05), 0.02, 0.01, hold=0.5, rest=2.0,
                            settle_window=0.5)
