@@ -62,7 +62,10 @@ PER_TEST = ("tests/studies/test_studies.py",)
 WEIGHTS = {
     "tests/validation/test_arm_design.py": 300,
     "designs": 230,
+    "tests/studies/test_ch5_spatial_robot.py": 120,
     "tests/trajectory/test_ocp.py": 110,
+    "tests/trajectory/test_scenario_3d.py": 60,
+    "tests/studies/test_ch5_gear_joint.py": 35,
     "rig-design": 90,
     "tests/cli/test_cli.py": 80,
     "tests/identification/test_identify_cli.py": 55,

@@ -4,9 +4,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -14,20 +11,11 @@ from cdhr_design.analysis import gear_joint as gj
 from cdhr_design.analysis import gear_joint_feedforward as gff
 from cdhr_design.errors import InputError
 
-STUDIES = Path(__file__).resolve().parents[2] / "studies"
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
+def study(tmp_path_factory, load_study):
     out = tmp_path_factory.mktemp("ch5_gear_joint")
-    mod = _load("ch5_gear_joint")
+    mod = load_study("ch5_gear_joint")
     res = mod.run(out, fast=True)
     return mod, res, out
 

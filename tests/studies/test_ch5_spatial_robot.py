@@ -6,9 +6,6 @@ against an evaluation independent of the code under test.  No published values e
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -17,20 +14,11 @@ from cdhr_design.errors import InputError
 from cdhr_design.models import robots
 from cdhr_design.models.robots import chain_of
 
-STUDIES = Path(__file__).resolve().parents[2] / "studies"
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
+def study(tmp_path_factory, load_study):
     out = tmp_path_factory.mktemp("ch5_spatial")
-    mod = _load("ch5_spatial_robot")
+    mod = load_study("ch5_spatial_robot")
     res = mod.run(out, fast=True)
     return mod, res["study"], out
 

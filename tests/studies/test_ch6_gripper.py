@@ -4,23 +4,11 @@ writes its figure; the numbers it returns meet the study's tolerances."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-STUDY = Path(__file__).resolve().parents[2] / "studies" / "ch6_gripper.py"
 
-
-def _load():
-    spec = importlib.util.spec_from_file_location("ch6_gripper", STUDY)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_ch6_gripper_fast(tmp_path, capsys):
-    out = _load().run(tmp_path, fast=True)
+def test_ch6_gripper_fast(tmp_path, capsys, load_study):
+    out = load_study("ch6_gripper").run(tmp_path, fast=True)
     assert (tmp_path / "ch6_gripper.png").stat().st_size > 0
     assert out["passed"] and out["robot"] == "two_link_rig"
     # the held force is the static balance p A - k_s (gap + delta) to 0.1 %; the

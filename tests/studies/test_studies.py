@@ -2,25 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-STUDIES = Path(__file__).resolve().parents[2] / "studies"
 
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_ch3_plants_reproduce_table_b1(tmp_path, capsys):
+def test_ch3_plants_reproduce_table_b1(tmp_path, capsys, load_study):
     """Every entry of Tables B.1a/B.1b within 0.5 % (three printed digits), except the
     flagged ones, which stay within their stated discrepancy."""
-    study = _load("ch3_plants")
+    study = load_study("ch3_plants")
     ours = study.run(tmp_path)
     assert (tmp_path / "ch3_cable_bode.png").stat().st_size > 0
     for joint, entries in study.PUBLISHED.items():
@@ -35,13 +23,13 @@ def test_ch3_plants_reproduce_table_b1(tmp_path, capsys):
     assert "published" in capsys.readouterr().out
 
 
-def test_ch4_pulley_acceptance(tmp_path, capsys):
+def test_ch4_pulley_acceptance(tmp_path, capsys, load_study):
     """Chapter 4 acceptance (issue tolerances): analytic generic infeasible (curvature
     zero at 0.54 +- 0.01 rad on one pulley, non-regular point at 0.91 +- 0.02 rad on the
     other); analytic pendulum feasible with ~0 error; convex feasible in both; d_off 79.6
     and 86.4 (Tables 4.1, 4.3); refined below convex and below the published convex
     maxima 2.2 and 6.4 N m."""
-    study = _load("ch4_pulley")
+    study = load_study("ch4_pulley")
     out = study.run(tmp_path)
     assert any(tmp_path.iterdir())
     assert out["pendulum"]["d_off_Nm"] == pytest.approx(79.6, abs=0.05)
@@ -59,10 +47,10 @@ def test_ch4_pulley_acceptance(tmp_path, capsys):
     assert "Table 4.2" in capsys.readouterr().out
 
 
-def test_ch3_inner_loop_reproduces_table_b3(capsys, shared_results):
+def test_ch3_inner_loop_reproduces_table_b3(capsys, shared_results, load_study):
     """The paper's controllers B.11/B.12 on our real plant give Table B.3 within the
     stated tolerances, and meet every Table 3.1 requirement."""
-    study = _load("ch3_inner_loop")
+    study = load_study("ch3_inner_loop")
     ours = study.run()
     for joint, col in ((5, 0), (6, 1)):
         assert ours[joint]["_passed"]
@@ -72,12 +60,12 @@ def test_ch3_inner_loop_reproduces_table_b3(capsys, shared_results):
     assert "Table B.3" in capsys.readouterr().out
 
 
-def test_ch3_inner_loop_synthesis_beside_the_paper(capsys, shared_results):
+def test_ch3_inner_loop_synthesis_beside_the_paper(capsys, shared_results, load_study):
     """The synthesised controllers meet Table 3.1 (full, reduced, parameter box); on the
     printed weights our level is within 1 % of python-control's Riccati hinfsyn on the
     regularised plant and not above the paper's controllers' (the SDP alone, whose level
     depends on Clarabel's version, is printed, not pinned)."""
-    study = _load("ch3_inner_loop")
+    study = load_study("ch3_inner_loop")
     res = study.run_synthesis(None)
     for joint in (5, 6):
         d, lev = res[joint]["design"], res[joint]["levels"]
@@ -91,12 +79,12 @@ def test_ch3_inner_loop_synthesis_beside_the_paper(capsys, shared_results):
     assert "Printed weights: ours" in capsys.readouterr().out
 
 
-def test_ch3_cascade_table_3_2_side_by_side(capsys, shared_results):
+def test_ch3_cascade_table_3_2_side_by_side(capsys, shared_results, load_study):
     """Table 3.2 beside ours on the nonlinear rig: the loop is bounded and settles, and the
     study's explanation holds: at constant velocity the position error is the force error
     through the outer stiffness K_P (3.16 as printed, 225 N/rad), within a factor 1.5.
     The entries outside the factor two the published data support are listed, not hidden."""
-    study = _load("ch3_cascade")
+    study = load_study("ch3_cascade")
     res = study.run(None)
     rep = res["report"]
     for j in ("J5", "J6"):
@@ -110,11 +98,11 @@ def test_ch3_cascade_table_3_2_side_by_side(capsys, shared_results):
     assert res["arm_report"].passed and "experiment" in out and "PASSED" in out
 
 
-def test_ch4_pulley_in_the_loop(capsys):
+def test_ch4_pulley_in_the_loop(capsys, load_study):
     """With the pair the J5 cables stop carrying the gravity load; the quasi-static current
     budget used for the gear-ratio scan reproduces the simulated RMS current within 5 %;
     the pair allows a lower reduction for the same rated current."""
-    study = _load("ch4_pulley_in_loop")
+    study = load_study("ch4_pulley_in_loop")
     out = study.run(None)
     without, with_ = out["without pulleys"], out["with the J5 pair"]
     assert abs(with_["mean_dF_N"]) < 0.1 * abs(without["mean_dF_N"])
@@ -125,7 +113,7 @@ def test_ch4_pulley_in_the_loop(capsys):
     assert "least N_g within i_n" in capsys.readouterr().out
 
 
-def test_ch2_cable_damping_decides_the_per_joint_verdict(shared_results):
+def test_ch2_cable_damping_decides_the_per_joint_verdict(shared_results, load_study):
     """studies/ch2_cable_damping.py: the per-joint design (B.13) on the coupled arm at
     four manhole poses is unstable at tau_d = 5e-4 s (stable scales end below 1; the
     issue measured 0.62) and stable with margin at 2e-3 s (the issue: up to 2.72); and a
@@ -134,7 +122,7 @@ def test_ch2_cable_damping_decides_the_per_joint_verdict(shared_results):
     from cdhr_design.params import load, load_robot
     from cdhr_design.trajectory import load_scenario, plan_kinematic
 
-    ch2 = _load("ch2_cable_damping")
+    ch2 = load_study("ch2_cable_damping")
     robot = load_robot("planar6_ansaldo")
     poses = plan_kinematic(load_scenario("manhole_inspection"), robot).poses(4)
     table = ch2.stability_table({"per joint": ch2.per_joint_design(robot)}, poses,
