@@ -231,10 +231,26 @@ def cmd_plan(args) -> int:
         atomic_write_text(args.json, _json.dumps(doc, indent=2, default=float))
         print(f"wrote {args.json}")
     if args.plot:
+        from ..plotting.arm3d import plot_plan_3d
+
         out = Path(args.plot)
         out.mkdir(parents=True, exist_ok=True)
         for kind in ("scenario", "joints", "errors", "strip"):
             path = out / f"plan_{kind}.png"
             plan.plot(kind, path)
             print(f"wrote {path}")
-    return 0 if plan.passed and clearance.passed else 3
+        plot_plan_3d(plan, out / "plan_3d.png")
+        print(f"wrote {out / 'plan_3d.png'}")
+    if args.mesh:
+        from ..export import export_arm
+
+        solids = () if args.mesh.lower().endswith(".stl") else (
+            tuple(scenario.obstacles) + tuple(getattr(scenario, "solids", ())))
+        info = export_arm(args.mesh, plan.robot, plan.poses(8), base=scenario.base,
+                          obstacles=solids)
+        print(f"wrote {args.mesh} ({info.units})")
+    # exit 3 when a requirement is not met: the kinematic plan, its clearances, the
+    # closed-loop replay (the open-loop replay's clearances are printed, not judged: the
+    # closed loop is what would run)
+    met = plan.passed and clearance.passed and (closed is None or closed.passed)
+    return 0 if met else 3

@@ -221,9 +221,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "command on the planned path)")
     pn.add_argument("--out", help="joint trajectory CSV")
     pn.add_argument("--json", help="plan summary JSON")
-    pn.add_argument("--plot", help="folder for the figures")
+    pn.add_argument("--plot", help="folder for the figures (with a 3-D view of the arm "
+                    "along the plan, plan_3d.png)")
+    pn.add_argument("--mesh", help="the arm at 8 poses along the plan for a CAD viewer: .stl "
+                    "(mm, one watertight solid), .glb (m, with the obstacles) or .html "
+                    "(a self-contained 3-D view)")
     pn.set_defaults(func=closed_loop.cmd_plan, outputs=outputs(
-        ("out", "file", ()), ("json", "file", ()), ("plot", "figures", ())))
+        ("out", "file", ()), ("json", "file", ()), ("plot", "figures", ()),
+        ("mesh", "file", (".stl", ".glb", ".html"))))
     pc = sub.add_parser("cache", help="the compile cache of CasADi functions and the "
                                       "report's result cache (~/.cache/cdhr_design, or "
                                       "$CDHR_CACHE_DIR)")

@@ -322,11 +322,26 @@ def test_planar_scenario_has_no_solids_and_the_dense_check_agrees():
 
 
 def test_cli_plans_the_3d_example(tmp_path, capsys):
-    out = tmp_path / "plan.json"
-    code = main(["plan", "--example", NAME, "--dt", "0.05", "--json", str(out)])
+    """cdhr plan on the 3-D example: the plan and its independent clearances pass, the
+    figures include the 3-D view, and --mesh writes the arm at 8 poses as an STL in mm
+    whose bounds contain the planned joint origins."""
+    import trimesh
+
+    out, figs, mesh = tmp_path / "plan.json", tmp_path / "figs", tmp_path / "arm.stl"
+    code = main(["plan", "--example", NAME, "--dt", "0.05", "--json", str(out),
+                 "--plot", str(figs), "--mesh", str(mesh)])
     text = capsys.readouterr().out
     assert code == 0, text
     assert "Independent clearance check" in text
     doc = json.loads(out.read_text())
     assert doc["kinematic"]["passed"] and doc["kinematic"]["independent_clearance"]["passed"]
     assert doc["kinematic"]["robot"] == "spatial5_concept"
+    assert (figs / "plan_3d.png").stat().st_size > 0
+    solid = trimesh.load(mesh)
+    assert solid.is_watertight
+    plan = plan_kinematic(load_scenario(NAME), dt=0.05)
+    chain, base = chain_of(plan.robot), np.asarray(plan.scenario.base, float)
+    origins = np.array([base[:3, :3] @ t[:3, 3] + base[:3, 3] for q in plan.poses(8)
+                        for t in chain.frame_poses(q)]) * 1e3                     # mm
+    lo, hi = solid.bounds
+    assert np.all(origins >= lo - 1e-3) and np.all(origins <= hi + 1e-3)
