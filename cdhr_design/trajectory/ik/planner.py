@@ -108,6 +108,18 @@ def _check_upfront(scenario: Scenario, kin: LinkKinematics, q0: np.ndarray,
                                 f"{-value:.4f} m inside the safety distance of {name}")
 
 
+def _add_candidate(cands: list, clear: float, point: np.ndarray, row: np.ndarray,
+                   link: int) -> None:
+    """Append the obstacle row of ``link`` (clearance [m], closest point [m], Jacobian row)
+    to ``cands``; two links whose closest points (nearly) coincide at their common joint
+    give one constraint, not two nearly dependent rows: the nearer one is kept."""
+    if cands and np.linalg.norm(cands[-1][1] - point) < _MERGE_DISTANCE:
+        if clear < cands[-1][0]:
+            cands[-1] = (clear, point, row, cands[-1][3])
+        return
+    cands.append((clear, point, row, link))
+
+
 def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: IKGains,
                    out_clear: dict[str, float], reach: float,
                    captured: dict[str, set[int]]
@@ -139,13 +151,7 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
             if clear >= d_act + zone or dist <= 1e-9:
                 continue
             row = (diff / dist) @ ((1.0 - s) * jac[i] + s * jac[i + 1])
-            # two links whose closest points (nearly) coincide at their common joint give
-            # one constraint, not two nearly dependent rows: keep the nearer one
-            if cands and np.linalg.norm(cands[-1][1] - c) < _MERGE_DISTANCE:
-                if clear < cands[-1][0]:
-                    cands[-1] = (clear, c, row, cands[-1][3])
-                continue
-            cands.append((clear, c, row, i))
+            _add_candidate(cands, clear, c, row, i)
         for clear, _c, row, i in cands:
             rows.append(row)
             vel.append(k_o * (d_act - clear))
@@ -164,11 +170,7 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
                 continue
             s, c = float(s_all[i]), c_all[i]
             row = n_all[i] @ ((1.0 - s) * jac[i] + s * jac[i + 1])
-            if cands and np.linalg.norm(cands[-1][1] - c) < _MERGE_DISTANCE:
-                if clear < cands[-1][0]:
-                    cands[-1] = (clear, c, row, cands[-1][3])
-                continue
-            cands.append((clear, c, row, i))
+            _add_candidate(cands, clear, c, row, i)
         for clear, _c, row, i in cands:
             rows.append(row)
             vel.append(k_o * (d_act - clear))
