@@ -185,8 +185,10 @@ class CascadeController:
         constant errors [N] that hold it there.
 
         The state x and error e solve x = A x + B e, C x + D e = u: with an integrator
-        (A has an eigenvalue 1) that is e = 0 and x on the integrator's direction; with a
-        near-integrator, the small error its finite DC gain needs.
+        (A has an eigenvalue 1) that is e = 0 and x = u v / (C v) on the integrator's
+        direction v (solved so even when a zero nearly cancels the integrator and C v is
+        small, as the whole-arm optimiser can leave it); with a near-integrator, the small
+        error its finite DC gain needs.
         """
         errors = np.zeros(self.n)
         k0 = 0
@@ -194,6 +196,18 @@ class CascadeController:
             o = c.order
             if o == 0:
                 errors[i] = commands[i] / c.D[0, 0]
+                continue
+            direction = _integrator_direction(c.A)
+            if direction is not None:
+                gain = float(c.C[0] @ direction)
+                if abs(gain) <= 1e-12 * max(np.linalg.norm(c.C[0]), 1e-300):
+                    raise ValidationError(
+                        f"inner controller of joint {c.joint} ({c.source}) has no steady "
+                        f"state giving the command {commands[i]:.4g}: its integrator is "
+                        "not seen at the output")
+                self._z0[k0:k0 + o] = commands[i] / gain * direction
+                errors[i] = 0.0
+                k0 += o
                 continue
             m = np.zeros((o + 1, o + 1))
             m[:o, :o] = np.eye(o) - c.A
@@ -239,3 +253,16 @@ class CascadeController:
         n = self.n
         return {"t": arr[:, 0], "dF_ref": arr[:, 1:1 + n], "dF_measured": arr[:, 1 + n:1 + 2 * n],
                 "u": arr[:, 1 + 2 * n:1 + 3 * n], "command": arr[:, 1 + 3 * n:]}
+
+
+def _integrator_direction(a: np.ndarray) -> np.ndarray | None:
+    """The unit right eigenvector of a discrete controller's integrator (eigenvalue 1 of A
+    to 1e-9), or None when A has none."""
+    a = np.asarray(a, float)
+    w, v = np.linalg.eig(a)
+    k = int(np.argmin(np.abs(w - 1.0)))
+    if abs(w[k] - 1.0) > 1e-9:
+        return None
+    _, _, vt = np.linalg.svd(np.eye(a.shape[0]) - a)
+    return vt[-1]
+

@@ -309,3 +309,27 @@ def test_a_controller_file_names_the_robot_it_was_designed_for(tmp_path):
     path.write_text(_json.dumps({**doc, "discrete": {**doc["discrete"], "A": [[float("nan")]]}}))
     with pytest.raises(ParameterError, match="finite"):
         load_inner_controllers([path], load_robot("two_link_rig"))
+
+
+def test_hold_with_a_nearly_cancelled_integrator(design):
+    """A controller whose zero nearly cancels its integrator (the whole-arm optimiser can
+    leave one at z = 1 - 1e-6 with the state scaled badly; here 1 - 1e-8, which the
+    least-squares solve of the whole steady-state system refused) still has the steady
+    state e = 0, x on the integrator's direction: one step from it keeps x and outputs
+    the command."""
+    from dataclasses import replace
+
+    from scipy.signal import zpk2ss
+
+    from cdhr_design.validation.cascade import CascadeController
+
+    a, b, c, d = zpk2ss([1 - 1e-8, 0.3], [1.0, 0.5], 2.0)
+    tustin = InnerController(design.inner[0].joint, a, b, c, d, design.inner[0].dt, "test")
+    near = replace(design, inner=(tustin,) + tuple(design.inner[1:]))
+    ctrl = CascadeController(near)
+    commands = np.array([-0.2059, 0.37])
+    errors = ctrl.hold(commands)
+    x = ctrl.initial_state[:2]
+    assert errors[0] == 0.0
+    np.testing.assert_allclose(a @ x + b[:, 0] * errors[0], x, rtol=1e-12)
+    assert (c @ x + d[0, 0] * errors[0]).item() == pytest.approx(commands[0], rel=1e-7)
