@@ -362,3 +362,40 @@ def test_the_solution_does_not_depend_on_the_threads():
     assert np.max(np.abs(two.u - one.u)) < 1e-8
     with pytest.raises(ValueError, match="threads"):
         ocp.plan_optimal(ref, intervals=20, threads=0)
+
+
+def test_block_jacobian_map_agrees_with_the_plain_map(shooting_setup):
+    """The collocation intervals with the Jacobian assembled from each interval's own
+    (:class:`~cdhr_design.trajectory.ocp.blockjac.BlockMap`): values, the Jacobian of
+    every output with respect to all inputs together (the continuity-like sum of two
+    neighbouring blocks included) and the Hessian of a scalar equal those of CasADi's own
+    derivatives of the plain map, to 1e-9 relative."""
+    from cdhr_design.trajectory.ocp.blockjac import BlockMap
+    from cdhr_design.trajectory.ocp.collocation import collocation_interval
+
+    stage, sx, refdata, point = shooting_setup
+    fint, _tau = collocation_interval(stage, sx, 3, "radau")
+    n = N_SHOOT
+    block = BlockMap("intervals", fint, n, [ca.DM(refdata)], threads=2)
+    plain = block.fun
+    rng = np.random.default_rng(5)
+    xs, u0, u1, h = point
+    xc = np.repeat(xs, 3, axis=1) * (1 + 1e-3 * rng.normal(size=(xs.shape[0], 3 * n)))
+    values = [xs, xc, u0, u1, h]
+    args = _symbols(plain)
+    xin = ca.vertcat(*[ca.vec(a) for a in args])
+
+    def derivatives(fun):
+        d, xe, res = fun(*args)
+        out = ca.vertcat(ca.vec(d), ca.vec(xe), ca.vec(res))
+        coupled = ca.vec(xe[:, :-1] - args[0][:, 1:])          # continuity rows
+        return ca.Function("d", args, [out, ca.jacobian(out, xin),
+                                       ca.jacobian(coupled, xin),
+                                       ca.hessian(ca.sumsqr(res), xin)[0]])
+
+    got = [np.asarray(ca.densify(v)) for v in derivatives(block)(*values)]
+    want = [np.asarray(ca.densify(v)) for v in derivatives(plain)(*values)]
+    for g, w in zip(got, want, strict=True):
+        assert g.shape == w.shape
+        assert np.max(np.abs(g - w)) <= 1e-9 * (1 + np.max(np.abs(w)))
+    assert np.count_nonzero(got[1]) > 0

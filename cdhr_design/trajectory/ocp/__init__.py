@@ -35,13 +35,16 @@ derivatives by the implicit-function theorem; ``"rk4"`` takes explicit RK4 sub-s
 
 Multiple shooting evaluates the intervals once per point (:mod:`.shooting`: a kept-point
 Callback, the path residuals lifted to variables so that the objective does not call the
-intervals); both transcriptions evaluate the intervals on all cores (``threads``).
-Measured on the six-joint manhole task (146 s, N = 100, 2 cores, 2026-12-17,
-``benchmarks/bench_ocp.py``): collocation 9 iterations, 5.0 s solve + 2.5 s build;
-multiple shooting 7 iterations, 4.7 s + 2.4 s (23-25 s on the same machine before the
-kept point and the threads); the optima agree to 4e-9 in the objective. CasADi's own
-``collocation`` integrator in its place took 69 s (Gauss-Newton) and 235 s (exact
-Hessian).
+intervals); collocation maps its intervals with the constraint Jacobian assembled from
+each interval's own SX Jacobian (:mod:`.blockjac`: CasADi's sweeps over the mapped
+intervals took 0.8-0.9 s per Jacobian on the spatial robot, the blocks 16 ms); both
+transcriptions evaluate the intervals on all cores (``threads``). Measured on the manhole
+tasks (N = 100, 2 cores, 2026-12-18, ``benchmarks/bench_ocp.py``): the six-joint planar
+task (146 s) 10 iterations, 6.2 s solve + 2.2 s build; the five-joint spatial one 12
+iterations, 5.0 s + 2.9 s (18 iterations, 26.8 s + 12.9 s before the block Jacobian, the
+METIS ordering and the inverse-dynamics warm start). CasADi's own ``collocation``
+integrator in place of the transcription took 69 s on the planar task (Gauss-Newton) and
+235 s (exact Hessian).
 
 The model of the OCP (:func:`ocp_model`): the four-element cables of eq. (2.25), the DC motor
 with its inductance neglected (``dc_motor_reduced``: the electrical time constant
@@ -73,7 +76,9 @@ Modules, one job each:
 - :mod:`.constraints` -- the path constraints as margin groups (link geometry from
   :mod:`cdhr_design.trajectory.geometry`);
 - :mod:`.stage`, :mod:`.transcription`, :mod:`.collocation`, :mod:`.shooting` -- the
-  per-interval functions and the two transcription objects;
+  per-interval functions and the two transcription objects; :mod:`.kept` and
+  :mod:`.blockjac` -- the Callbacks that keep a point's evaluation and assemble the
+  collocation Jacobian;
 - :mod:`.nlp` -- scaling, residuals, Gauss-Newton Hessian, the IPOPT solve;
 - :mod:`.diagnosis` -- :class:`OcpError` and the constraints it names;
 - :mod:`.result` -- :class:`OcpResult` and its re-simulation;

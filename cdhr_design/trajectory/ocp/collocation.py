@@ -1,5 +1,7 @@
 """Direct collocation: the states at the collocation points of every interval are NLP
-variables, the model equations at those points are equality constraints (defects)."""
+variables, the model equations at those points are equality constraints (defects). The
+intervals are mapped over the grid with their Jacobian assembled from each interval's own
+(:mod:`.blockjac`)."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ...errors import InputError
+from .blockjac import BlockMap
 from .stage import Stage
 from .transcription import Transcribed, Transcription
 
@@ -65,8 +68,8 @@ class Collocation(Transcription):
         fint, tau = collocation_interval(stage, sx, self.degree, self.scheme)
         xc_var = opti.variable(nx, n * self.degree)
         xcm = ca.repmat(ca.DM(sx), 1, n * self.degree) * xc_var
-        fmap = fint.map(n, "thread", threads) if threads > 1 else fint.map(n)
-        defects, xend, path_res = fmap(xm[:, :-1], xcm, u_start, u_end, hrow, ca.DM(refdata))
+        intervals = BlockMap("collocation_intervals", fint, n, [ca.DM(refdata)], threads)
+        defects, xend, path_res = intervals(xm[:, :-1], xcm, u_start, u_end, hrow)
         opti.subject_to(ca.vec(defects) == 0)
         tau = np.asarray(tau, float)
 
@@ -76,5 +79,5 @@ class Collocation(Transcription):
 
         return Transcribed(x_end=xend, path_residuals=path_res,
                            defects=[("collocation", defects, self.degree)],
-                           initialise=initialise,
+                           initialise=initialise, owned=[intervals],
                            label=f"collocation ({self.scheme}, degree {self.degree})")

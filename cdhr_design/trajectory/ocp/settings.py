@@ -37,9 +37,11 @@ HOLDS: tuple[str, ...] = ("linear", "zero")
 WARM_STARTS: tuple[str, ...] = ("simulate", "inverse-dynamics")
 #: iterations the "auto" Hessian gives Gauss-Newton before it switches to the exact one
 GAUSS_NEWTON_ITERATIONS = 60
-#: MUMPS fill-reducing ordering IPOPT uses (0: AMD; measured on the manhole task, N = 100:
-#: collocation 6.7 s against 8.6 s with MUMPS's automatic choice)
-MUMPS_ORDERING = 0
+#: MUMPS fill-reducing ordering IPOPT uses (5: METIS). IPOPT's own time on the manhole
+#: tasks, N = 100, collocation, 2026-12-18: planar six joints AMD 5.6 s, METIS 6.4 s,
+#: automatic 11.3 s (12 iterations against 9); spatial five joints AMD 26.8 s, METIS
+#: 16.1 s, automatic 13.8 s (constraint Jacobian then included)
+MUMPS_ORDERING = 5
 
 
 @dataclass(frozen=True)
@@ -165,10 +167,12 @@ class OcpSettings:
         IPOPT tolerance (the objective is O(1) at the tolerances of ``weights``).
     warm_start : str
         Initial guess from the inverse dynamics of the joint plan
-        (:func:`~.feedforward.feedforward`): ``"simulate"`` (default) takes its voltages
-        averaged over each interval and the states the model reaches with them (a
-        dynamically consistent guess); ``"inverse-dynamics"`` takes the states of the
-        inverse dynamics themselves.
+        (:func:`~.feedforward.feedforward`): ``"inverse-dynamics"`` (default) takes its
+        states and its voltages averaged over each interval; ``"simulate"`` the states the
+        model reaches with those voltages (a dynamically consistent guess, but the
+        open-loop run costs more than it saves: on the spatial manhole task, N = 100,
+        8.0 s in all and 12 iterations against 18.2 s and 18, the same optimum to 2e-6;
+        planar 8.5 s against 9.8 s).
     threads : int, optional
         Threads evaluating the intervals (CasADi's thread map; default: the cores this
         process may use). The result does not depend on it.
@@ -193,7 +197,7 @@ class OcpSettings:
     hessian: str = "auto"
     max_iter: int = 300
     tol: float = 1e-6
-    warm_start: str = "simulate"
+    warm_start: str = "inverse-dynamics"
     threads: int | None = None
 
     def __post_init__(self) -> None:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .kept import Kept, KeptJacobian
 from .transcription import Transcribed, Transcription
 
 __all__ = ["ROOTFINDER", "CachedIntervals", "MultipleShooting", "shooting_interval",
@@ -35,79 +36,7 @@ ROOTFINDER = "newton"
 ROOTFINDER_OPTIONS = {"max_iter": 50, "abstol": 1e-10, "error_on_fail": False}
 
 
-def _key(args) -> bytes:
-    return b"".join(np.asarray(a, float).tobytes() for a in args)
-
-
-class _Kept(ca.Callback):
-    """A CasADi Callback evaluating ``fun`` and keeping the result of its last point."""
-
-    def __init__(self, name: str, fun: ca.Function, counts: dict, tag: str):
-        ca.Callback.__init__(self)
-        self.fun = fun
-        self.counts = counts
-        self.tag = tag
-        self._last: tuple[bytes, list] | None = None
-        self._children: list = []
-        self.construct(name, {})
-
-    def get_n_in(self):
-        return self.fun.n_in()
-
-    def get_n_out(self):
-        return self.fun.n_out()
-
-    def get_sparsity_in(self, i):
-        return self.fun.sparsity_in(i)
-
-    def get_sparsity_out(self, i):
-        return self.fun.sparsity_out(i)
-
-    def get_name_in(self, i):
-        return self.fun.name_in(i)
-
-    def get_name_out(self, i):
-        return self.fun.name_out(i)
-
-    def eval(self, arg):
-        key = _key(arg[: self._n_key()])
-        if self._last is not None and self._last[0] == key:
-            self.counts[self.tag + "_kept"] += 1
-            return self._last[1]
-        self.counts[self.tag] += 1
-        out = self.fun.call(arg)
-        self._last = (key, out)
-        return out
-
-    def _n_key(self) -> int:
-        return self.fun.n_in()
-
-    def has_jac_sparsity(self, oind, iind):
-        return True
-
-    def get_jac_sparsity(self, oind, iind, symmetric):
-        return self.fun.jac_sparsity(oind, iind)
-
-
-class _KeptJacobian(_Kept):
-    """The Jacobian of a kept function, itself kept; keyed by the point only (its
-    nominal-output inputs follow from the point)."""
-
-    def __init__(self, name: str, fun: ca.Function, n_point: int, counts: dict):
-        self.n_point = n_point
-        super().__init__(name, fun, counts, "jacobian")
-
-    def _n_key(self) -> int:
-        return self.n_point
-
-    def has_jacobian(self):
-        return True
-
-    def get_jacobian(self, name, inames, onames, opts):
-        return self.fun.jacobian()
-
-
-class CachedIntervals(_Kept):
+class CachedIntervals(Kept):
     """``fun`` (a mapped interval function) evaluated once per point, its Jacobian too.
 
     Parameters
@@ -126,7 +55,7 @@ class CachedIntervals(_Kept):
         return True
 
     def get_jacobian(self, name, inames, onames, opts):
-        jac = _KeptJacobian(name, self.fun.jacobian(), self.fun.n_in(), self.counts)
+        jac = KeptJacobian(name, self.fun.jacobian(), self.fun.n_in(), self.counts)
         self._children.append(jac)   # CasADi holds a reference only to the C++ side
         return jac
 
