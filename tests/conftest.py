@@ -66,6 +66,7 @@ WEIGHTS = {
     "tests/trajectory/test_ocp.py": 110,
     "tests/trajectory/test_scenario_3d.py": 60,
     "tests/studies/test_ch5_gear_joint.py": 35,
+    "tests/report/test_spatial_section.py": 30,
     "rig-design": 90,
     "tests/cli/test_cli.py": 80,
     "tests/identification/test_identify_cli.py": 55,

@@ -77,6 +77,7 @@ class ReportData:
     trajectory: dict | None = None
     fast: bool = False
     gripper: object | None = None
+    spatial: object | None = None
     cached: tuple[str, ...] = ()
 
 
@@ -117,7 +118,22 @@ def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
             "identification": (identification_runs, (fast,)),
             "pulleys": (pulley_designs, (robot, fast)),
             "cable_damping": (cable_damping_runs, ()),
-            "gripper": (gripper_run, (robot, fast))}
+            "gripper": (gripper_run, (robot, fast)),
+            **({"spatial": (spatial_run, (fast,))} if spatial_report(robot) else {})}
+
+
+def spatial_report(robot: Robot) -> bool:
+    """Whether the report of ``robot`` has the spatial-robot section: the default robot's
+    (the toolkit's main job) and a spatial robot's own (coupled routing, eq. (5.7))."""
+    return robot.name == "planar6_ansaldo" or robot.routing.kind == "coupled"
+
+
+def spatial_run(fast: bool):
+    """Section 11, the spatial robot of chapter 5
+    (:func:`~cdhr_design.report.spatial.spatial_section`)."""
+    from .spatial import spatial_section
+
+    return spatial_section(fast=fast)
 
 
 def cable_damping_runs() -> tuple:
@@ -156,7 +172,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                  cache: bool | None = None) -> ReportData:
     """Compute the report of a robot (default the prototype of Table A.4).
 
-    The sections that depend on nothing else (power balance, identification, pulleys)
+    The sections that depend on nothing else (power balance, identification, pulleys,
+    cable damping, gripper, the spatial robot)
     run in a second process when two cores or more are available, while this one
     computes the models, the inner loops, the validation and the trajectories.
 
@@ -262,7 +279,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                       identification=results["identification"], pulleys=results["pulleys"],
                       cable_damping=results["cable_damping"],
                       inner_loops=inner, validation=val, trajectory=traj, fast=fast,
-                      gripper=results["gripper"], cached=tuple(hits))
+                      gripper=results["gripper"], spatial=results.get("spatial"),
+                      cached=tuple(hits))
 
 
 def _rest_and_modes(full: System, robot: Robot):

@@ -13,6 +13,7 @@ from ..errors import InputError
 from ..fileio import new_directory
 from ..plotting.report_figures import plot_energy_audit, plot_modes, plot_step_response
 from .compute import ReportData
+from .spatial_html import spatial_figure_jobs, spatial_html
 
 
 def summary(data: ReportData) -> dict:
@@ -79,6 +80,7 @@ def summary(data: ReportData) -> dict:
                                 if data.trajectory.get("closed_loop_arm") is not None
                                 else None)},
         "gripper": None if data.gripper is None else data.gripper.to_dict(),
+        "spatial": None if data.spatial is None else data.spatial.to_dict(),
         "timings_s": data.timings,
         "from_result_cache": list(data.cached),
     }
@@ -171,6 +173,7 @@ def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
             jobs.append((5, lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
     if data.gripper is not None:
         jobs.append((2, lambda: data.gripper.plot(tmp / "gripper.png")))
+    jobs += spatial_figure_jobs(data.spatial, tmp)
     if data.trajectory:
         t = data.trajectory
         for kind in ("scenario", "strip"):
@@ -308,6 +311,7 @@ for every assembly variant of this robot (error relative to the largest power fl
 {_validation_html(data)}
 {_trajectory_html(data)}
 {_gripper_html(data)}
+{spatial_html(data.spatial)}
 <p>Timings [s]: {esc(json.dumps({k: round(v, 3) for k, v in data.timings.items()}))}\
 {_cached_note(data)}</p>
 </body></html>
@@ -552,7 +556,8 @@ def _fast_note(data: ReportData) -> str:
             "fewer power-balance and sweep samples, 101-point pulley grids, the inner loops "
             "by the Riccati path alone and verified on the nominal plant only, 0.05 rad "
             "validation moves, the first 5 s of the plan with N = 10 for the optimal plan, "
-            "no arm designs and no closed-loop replay, the gripper on the two-link rig. "
+            "no arm designs and no closed-loop replay, the gripper on the two-link rig, the "
+            "spatial robot without its optimal plan and closed loop. "
             "Run <code>cdhr report</code> for the full report.</p>")
 
 
