@@ -9,7 +9,10 @@ Prints, per run, IPOPT's iterations, the wall time of the solve and of building 
 (warm start included), the ratio of the solve time to the baseline measured in the same
 run (the collocation transcription), the predicted deviation and the deviation of the
 plan executed on the full model; then the agreement of the two transcriptions.
-Target: solve < 10 s on 2 cores.
+Then the five-joint spatial5_concept on the built-in 3-D task ``manhole_inspection_3d``
+(issue 19: N = 100 solved in <= 15 s on 2 cores), collocation, with its ratio to the
+planar baseline.
+Target: solve < 10 s on 2 cores (planar), <= 15 s (spatial).
 
 Run: python benchmarks/bench_ocp.py
 """
@@ -24,6 +27,7 @@ from cdhr_design.trajectory import load_scenario, ocp, plan_kinematic
 
 N = 100
 TARGET_S = 10.0
+SPATIAL_TARGET_S = 15.0
 
 
 def main() -> None:
@@ -57,6 +61,18 @@ def main() -> None:
               f"{res.time_s / base.time_s:7.2f} {1e3 * res.rms_deviation:14.3f} "
               f"{1e3 * full.rms_deviation:14.3f} {1e3 * full.target_deviation:12.3f} "
               f"{res.time_s / TARGET_S:7.2f}")
+    scenario3 = load_scenario("manhole_inspection_3d")
+    plan3 = plan_kinematic(scenario3, "spatial5_concept")
+    t0 = time.perf_counter()
+    sp = ocp.plan_optimal(scenario3, plan=plan3, intervals=N)
+    total = time.perf_counter() - t0
+    full = sp.resimulate()
+    print(f"spatial5_concept, manhole_inspection_3d ({sp.reference.duration:.1f} s), "
+          f"collocation: {sp.iterations} iterations, solve {sp.time_s:.2f} s, build "
+          f"{sp.build_time_s:.2f} s, all {total:.2f} s; x planar baseline "
+          f"{sp.time_s / base.time_s:.2f}; / {SPATIAL_TARGET_S:.0f} s target "
+          f"{sp.time_s / SPATIAL_TARGET_S:.2f}; predicted RMS {1e3 * sp.rms_deviation:.3f} mm,"
+          f" on the full model RMS {1e3 * full.rms_deviation:.3f} mm")
     a, b = rows[0][1], rows[1][1]
     print(f"agreement of the transcriptions: objective {a.objective:.6g} vs {b.objective:.6g}"
           f" (rel. {abs(a.objective - b.objective) / a.objective:.1e}), max |dV| = "

@@ -219,6 +219,12 @@ def cmd_plan(args) -> int:
         closed = closed_loop_replay(source, design, compile_c=shutil.which("gcc") is not None,
                                     feedforward=not args.no_force_feedforward)
         print(closed.table())
+        margin = closed.gain_margin
+        if not args.controllers and margin is not None and not margin.stable_as_designed:
+            print(f"cdhr: hint: the per-joint inner loops are unstable together on this arm; "
+                  f"design them on the coupled arm along this path (cdhr synth arm --robot "
+                  f"{robot.name} --scenario {args.scenario or args.example} --out arm.json) "
+                  "and replay with --controllers arm.json", file=sys.stderr)
     if args.out:
         (result.to_csv(args.out) if result is not None else plan.to_csv(args.out))
         print(f"wrote {args.out}")
