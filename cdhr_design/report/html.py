@@ -14,6 +14,7 @@ from ..fileio import new_directory
 from ..plotting.report_figures import plot_energy_audit, plot_modes, plot_step_response
 from .compute import ReportData
 from .spatial_html import spatial_figure_jobs, spatial_html
+from .tables import html_table
 
 
 def summary(data: ReportData) -> dict:
@@ -230,30 +231,23 @@ def _draw(jobs: list[tuple[float, object]]) -> None:
                            f"(exit code {child.exitcode}; its traceback is above)")
 
 
-def _table(header, rows) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>"
-                   for row in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
-
-
 def _html(data: ReportData) -> str:
     r = data.robot
     s = data.step
     esc = html.escape
-    params = _table(["section", "parameter", "value (SI)", "unit", "description"],
+    params = html_table(["section", "parameter", "value (SI)", "unit", "description"],
                     [(p.section, p.name, p.value, p.unit, p.description)
                      for p in data.parameters])
     osc = data.modes.oscillatory_modes
-    modes = _table(["mode", "natural frequency [rad/s]", "[Hz]", "damping ratio",
+    modes = html_table(["mode", "natural frequency [rad/s]", "[Hz]", "damping ratio",
                     "dominant states"],
                    [(i + 1, f"{m.natural_frequency:.4g}", f"{m.frequency_hz:.4g}",
                      f"{m.damping:.3g}", ", ".join(m.dominant_states))
                     for i, m in enumerate(osc)])
-    others = _table(["eigenvalue [1/s]", "dominant states"],
+    others = html_table(["eigenvalue [1/s]", "dominant states"],
                     [(f"{m.eigenvalue.real:.4g}", ", ".join(m.dominant_states))
                      for m in data.modes.modes if not m.oscillatory])
-    pb = _table(["assembly variant", "states", "samples", "max relative error",
+    pb = html_table(["assembly variant", "states", "samples", "max relative error",
                  "holds to 1e-9"],
                 [(v.variant, v.states, v.check.samples, f"{v.check.max_relative_error:.2e}",
                   "yes" if v.check.passed else "NO") for v in data.variants])
@@ -349,7 +343,7 @@ def _cable_damping_html(data: ReportData) -> str:
         "(<code>validation/damping.py</code>). The four-element model alone leaves them "
         "almost undamped; the structural damping is what decides the coupled stability "
         "(<code>studies/ch2_cable_damping.py</code>).</p>",
-        _table(["robot", "damping model", "tau_d [s]", "least zeta [-]", "at [Hz]",
+        html_table(["robot", "damping model", "tau_d [s]", "least zeta [-]", "at [Hz]",
                 "lowest modes (zeta)"], rows)])
 
 
@@ -376,7 +370,7 @@ def _identification_html(data: ReportData) -> str:
         parts += [f"<h3>{esc(f.title)}</h3>",
                   f"<p>{run.logs} log(s), {run.rows} rows each.</p>",
                   f"<pre>{esc(f.table())}</pre>",
-                  _table(["parameter", "true", "identified", "95 % interval", "unit",
+                  html_table(["parameter", "true", "identified", "95 % interval", "unit",
                           "truth inside"], rows),
                   f'<img src="identification_{f.kind}.png" alt="{esc(f.kind)} fit">']
     return "\n".join(parts)
@@ -402,7 +396,7 @@ def _pulley_html(data: ReportData) -> str:
         if getattr(rep, "robot", None) is not None:
             extra = f"<p>{html.escape(rep.robot.describe())}</p>"
         parts += [f"<h3>{html.escape(title)}</h3>", extra,
-                  _table(["method", "feasible", "max |error| [N m]", "failures"], rows),
+                  html_table(["method", "feasible", "max |error| [N m]", "failures"], rows),
                   f'<img src="pulley_{k}_profiles.png" alt="profiles">',
                   f'<img src="pulley_{k}_torque.png" alt="torque">',
                   f'<img src="pulley_{k}_constraints.png" alt="constraints">']
@@ -428,7 +422,7 @@ def _inner_html(data: ReportData) -> str:
                 for i, c in enumerate(d.verification_reduced.checks)]
         parts += [f"<h3>Joint {d.joint}: gamma {d.synthesis.gamma_achieved:.4g}, "
                   f"{d.full.nstates} -> {d.reduced.nstates} states</h3>",
-                  _table(["requirement", "required", "full", "reduced", "box worst", "unit",
+                  html_table(["requirement", "required", "full", "reduced", "box worst", "unit",
                           "pass"], rows),
                   "<ul>" + "".join(f"<li>{esc(n)}</li>" for n in d.notes) + "</ul>",
                   f'<img src="inner_J{d.joint}_step.png" alt="step J{d.joint}">',
@@ -457,7 +451,7 @@ def _validation_html(data: ReportData) -> str:
              + ("" if nom.passed else ": " + esc(", ".join(m.name for m in nom.failing)))
              + ". See <code>studies/ch3_cascade.py</code> for the comparison with Table 3.2 "
              "and why the position errors are larger than published.</p>",
-             _table(["metric", "without pulleys", "with J5 pair", "limit", "unit",
+             html_table(["metric", "without pulleys", "with J5 pair", "limit", "unit",
                      "pass (without)"], rows),
              "<ul>" + "".join(f"<li>{esc(n)}</li>" for n in nom.notes) + "</ul>",
              '<img src="validation_rig.png" alt="validation">',
@@ -543,7 +537,7 @@ def _gripper_html(data: ReportData) -> str:
         f"{g.t_valve:g} s, the motors get {g.voltage:g} V during [{g.move[0]:g}, "
         f"{g.move[1]:g}] s; CVODES at rtol 1e-13 (<code>studies/ch6_gripper.py</code>). "
         f"<b>{'PASSED' if g.passed else 'FAILED'}</b>.</p>",
-        _table(["quantity", "value", "unit"], rows),
+        html_table(["quantity", "value", "unit"], rows),
         "<p>Simplifications:</p><ul>" + "".join(f"<li>{esc(x)}</li>"
                                                 for x in g.simplifications) + "</ul>",
         '<img src="gripper.png" alt="grasp during a move">'])
@@ -596,7 +590,7 @@ def _closed_loop_html(t: dict) -> list[str]:
         rows.append((label, band, f"{1e3 * run.rms_deviation:.2f}",
                      f"{1e3 * run.max_deviation:.2f}", f"{1e3 * run.target_deviation:.2f}",
                      f"{peak:.3g} / {i_max:.3g}", "yes" if rep.passed else "NO"))
-    out.append(_table(["design", "stable inner-gain scales along the path [-]",
+    out.append(html_table(["design", "stable inner-gain scales along the path [-]",
                        "RMS deviation [mm]", "max [mm]", "at target [mm]",
                        "peak current / i_max [A]", "validator passed"], rows))
     out.append(f"<pre>{esc(closed.table())}</pre>")

@@ -7,6 +7,8 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
+from .tables import html_table
+
 __all__ = ["spatial_figure_jobs", "spatial_html"]
 
 #: configurations drawn in the 3-D figures and the interactive view
@@ -47,18 +49,16 @@ def spatial_html(sec) -> str:
     """The section's HTML ('' when the report has none)."""
     if sec is None:
         return ""
-    from .html import _table
-
     esc = html.escape
     r, b, plan = sec.robot, sec.bench, sec.plan
-    modes = _table(["mode", "frequency [Hz]", "damping ratio [-]"],
+    modes = html_table(["mode", "frequency [Hz]", "damping ratio [-]"],
                    [(i + 1, f"{f:.4g}", f"{z:.3g}") for i, (f, z) in enumerate(sec.modes)])
-    params = _table(
+    params = html_table(
         ["parameter", "unit", "published (Tables 5.2, 5.3)", "identified, referred to the "
          "rest tension", "|difference|", "published 95 % half-width"],
         [(name, unit, f"{pub:.4g}", f"{refd:.4g}", f"{abs(refd - pub):.2g}", f"{ph:.2g}")
          for name, unit, pub, ph, _tv, _val, _h, refd in b.parameter_rows()])
-    fit = _table(["quantity", "cable 1", "cable 2", "unit"], [
+    fit = html_table(["quantity", "cable 1", "cable 2", "unit"], [
         ("force RMS error, whole run", f"{b.rms_error[0]:.3g}", f"{b.rms_error[1]:.3g}", "N"),
         ("force RMS error, > 1 s from the jumps", f"{b.rms_error_steady[0]:.3g}",
          f"{b.rms_error_steady[1]:.3g}", "N"),
@@ -67,11 +67,11 @@ def spatial_html(sec) -> str:
         ("filtered log inside the 95 % band", f"{100 * b.coverage[0]:.1f}",
          f"{100 * b.coverage[1]:.1f}", "%")])
     shift = ", ".join(f"{1e3 * v:+.0f}" for v in b.t_shift)
-    checkpoints = _table(
+    checkpoints = html_table(
         ["checkpoint", "closest [mm]", "at t [s]", "tolerance [mm]", "reached"],
         [(c.name, _mm(c.distance), f"{c.time:.2f}", _mm(c.tolerance),
           "yes" if c.reached else "NO") for c in plan.checkpoints])
-    clear = _table(["obstacle", "least clearance, planner [mm]",
+    clear = html_table(["obstacle", "least clearance, planner [mm]",
                     "independent check (every 5 mm) [mm]"],
                    [(name, _mm(plan.min_clearance.get(name, float("nan"))), _mm(v))
                     for name, v in sec.clearance.min_clearance.items()])
@@ -121,8 +121,6 @@ def _ocp_parts(sec) -> list[str]:
                 "design along the path and the closed-loop replay are in the full report "
                 "(<code>cdhr report</code>) and in <code>cdhr plan --robot spatial5_concept "
                 "--example manhole_inspection_3d --optimise --closed-loop</code>.</p>"]
-    from .html import _table
-
     o = sec.ocp or {}
     if "error" in o:
         return [f"<p>Optimal plan: <b>not solved</b>: {html.escape(o['error'])}</p>"]
@@ -134,7 +132,7 @@ def _ocp_parts(sec) -> list[str]:
            f"{_mm(o['open_loop_max_m'])} mm, {_mm(o['open_loop_target_m'])} mm at the "
            "target.</p>"]
     if sec.replay_clearance is not None:
-        out.append(_table(["obstacle", "least clearance of the open-loop replay [mm]"],
+        out.append(html_table(["obstacle", "least clearance of the open-loop replay [mm]"],
                           [(k, _mm(v)) for k, v in
                            sec.replay_clearance.min_clearance.items()]))
     if sec.arm is not None:
