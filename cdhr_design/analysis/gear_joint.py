@@ -40,7 +40,7 @@ The feed-forward study of section 6.2 on this bench is
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -170,10 +170,10 @@ class BenchIdentification:
     harmonic_log, bushing_log : the simulated logs (``BenchLog``, truth inside)
     harmonic, bushing : the fits (Tables 5.2, 5.3)
     identified : parameter set with both identified frictions, as ``cdhr identify --out``
-        writes it (a relative to the mean tension the procedure removes)
-    referenced : ``identified`` with each a referred to the cable's rest tension,
-        a + mean(F) - F_rest: the set a model that starts and stops at rest needs (the
-        study's simulation and feed-forward use it)
+        writes it: each a referred to the cable's rest tension, a + mean(F) - F_rest, as
+        Table 5.3's are (the fit's own a's are relative to the mean tension the procedure
+        removes); the set a model that starts and stops at rest needs
+    referenced : the same set (the name the study's simulation and feed-forward use)
     rest_tension, mean_tension : (2,) rest and mean tension of each cable in the log [N]
     truth : the law the logs were made with (Table 5.2, Table 5.3, preload T_p)
     """
@@ -221,18 +221,14 @@ def identify_bench(robot: Robot | str = "gear_joint_bench", *, seed: int = 0,
     fit_h = identify_harmonic([Log("simulated harmonic bench", hlog.columns)],
                               damping=float(base.motor.damping[0]))
     fit_b = identify_bushing([Log("simulated bushing bench", blog.columns)])
+    # the export refers a1, a2 to the rest tension (Table 5.3's reference)
     identified = fit_b.to_params(fit_h.to_params(base))
-    cols = blog.columns
-    t, v = cols["time_s"], cols["velocity_m_s"]
-    changes = t[np.flatnonzero(np.diff(np.sign(v)) != 0)]
-    rest = (v == 0) & (np.min(np.abs(t[:, None] - changes[None, :]), axis=1) > 1.0)
-    f_rest = np.array([cols[f"force{k}_N"][rest].mean() for k in (1, 2)])
-    f_mean = np.array([preprocess(Log("bench", cols), CUTOFF_HZ)[f"F{k}"].mean()
-                       for k in (1, 2)])
-    bf = identified.bushing_friction
-    referenced = replace(identified, bushing_friction=replace(
-        bf, a1=bf.a1 + f_mean - f_rest, a2=bf.a2 + f_mean - f_rest))
-    return BenchIdentification(hlog, blog, fit_h, fit_b, identified, referenced, f_rest,
+    tension = fit_b.data["tension"]
+    if tension["rest_N"] is None:
+        raise InputError(f"gear-joint bench: the simulated log of {base.name} has no rest "
+                         "to refer the offsets to")
+    f_rest, f_mean = np.asarray(tension["rest_N"]), np.asarray(tension["mean_N"])
+    return BenchIdentification(hlog, blog, fit_h, fit_b, identified, identified, f_rest,
                                f_mean, base)
 
 

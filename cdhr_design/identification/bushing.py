@@ -163,13 +163,45 @@ def identify_bushing(logs: list[Log]) -> FitResult:
     y_all = np.concatenate([data[f"cable{k}"]["force"] for k in (1, 2)])
     f_all = np.concatenate([data[f"cable{k}"]["fitted"] for k in (1, 2)])
     r2 = 1 - np.sum((y_all - f_all) ** 2) / np.sum((y_all - y_all.mean()) ** 2)
+    data["tension"] = reference_tensions(logs, pre)
+    rest = data["tension"]["rest_N"]
+    refer = ("a1, a2 referred to the rest tension on export" if rest is not None else
+             "no rest of >= 1 s in the logs: a1, a2 stay referred to the mean tension")
     return FitResult(
         title="Sliding-cable bushing friction, eq. (5.13) (Table 5.3)", names=tuple(names),
         units=tuple(units), values=np.concatenate(values), std=np.concatenate(stds),
         ci95=np.vstack(ci), covariance=cov, correlation=cov / np.outer(d, d),
         residuals=np.concatenate(resid), rss=rss_total, dof=dof, r_squared=float(r2),
-        data=data, message="4 branch fits converged", kind="bushing",
+        data=data, message=f"4 branch fits converged; {refer}", kind="bushing",
         sources=tuple(str(log.path) for log in logs))
+
+
+def reference_tensions(logs: list[Log], pre: list[dict] | None = None,
+                       rest_time: float = 1.0) -> dict:
+    """The tensions the fit's offsets a1, a2 are referred to: ``mean_N`` (2,), the mean of
+    the filtered forces the procedure of 5.2.2 subtracts, and ``rest_N`` (2,), the mean
+    logged force while the actuator stands still at least ``rest_time`` [s] from any motion
+    (|v| <= 1e-3 max |v|), each averaged over the logs; ``rest_N`` is None when no log
+    rests that long. Table 5.3's a's are referred to the rest tension: a_rest = a_mean +
+    mean - rest."""
+    pre = pre if pre is not None else [preprocess(log) for log in logs]
+    means, rests = [], []
+    for log, p in zip(logs, pre, strict=True):
+        means.append([p[f"F{k}"].mean() for k in (1, 2)])
+        t, v = log["time_s"], log["velocity_m_s"]
+        still = np.abs(v) <= 1e-3 * np.abs(v).max()
+        moving_t = t[~still]
+        if moving_t.size == 0 or not still.any():
+            continue
+        ts = t[still]
+        i = np.clip(np.searchsorted(moving_t, ts), 1, moving_t.size)   # t is increasing
+        gap = np.minimum(np.abs(ts - moving_t[i - 1]),
+                         np.abs(moving_t[np.minimum(i, moving_t.size - 1)] - ts))
+        rest = np.flatnonzero(still)[gap >= rest_time]
+        if rest.size:
+            rests.append([log[f"force{k}_N"][rest].mean() for k in (1, 2)])
+    return {"mean_N": np.mean(means, axis=0),
+            "rest_N": np.mean(rests, axis=0) if rests else None}
 
 
 def _band(model, f_m, q, sol):

@@ -26,8 +26,10 @@ def to_params(result: FitResult, base: Robot | CableMaterial | str | None = None
 
     - harmonic: the robot's [harmonic_friction] (alpha, beta and their 95 % half-widths),
       every joint; default base ``gear_joint_bench``.
-    - bushing: the robot's [bushing_friction] (Table 5.3 layout); default
-      ``gear_joint_bench``.
+    - bushing: the robot's [bushing_friction] (Table 5.3 layout), a1 and a2 referred to
+      the cable's rest tension as the table's are (the fit's are to the mean tension the
+      procedure subtracts; :func:`~.bushing.reference_tensions`), unless the logs have no
+      rest; default ``gear_joint_bench``.
     - cable: a cable material (K1, c2, K3, c3 with uncertainties); default base
       ``zylon_pbo`` for the fields not identified (diameter, mass, ...).
     - cable_damping: the material's structural damping -- tau_d with its 95 % interval
@@ -62,6 +64,10 @@ def to_params(result: FitResult, base: Robot | CableMaterial | str | None = None
     if result.kind == "bushing":
         kw = {c: np.array([result.value(f"cable1.{c}"), result.value(f"cable2.{c}")])
               for c in ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")}
+        tension = result.data.get("tension", {})
+        if tension.get("rest_N") is not None:     # Table 5.3's a's: to the rest tension
+            shift = np.asarray(tension["mean_N"], float) - np.asarray(tension["rest_N"], float)
+            kw["a1"], kw["a2"] = kw["a1"] + shift, kw["a2"] + shift
         return replace(robot, bushing_friction=BushingFriction(**kw),
                        source=f"{robot.source}; bushing friction identified from "
                               f"{', '.join(result.sources)}")

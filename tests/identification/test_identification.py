@@ -48,6 +48,31 @@ def test_bushing_recovers_table_5_3():
     assert fit.value("cable2.c2") == pytest.approx(-0.0254, abs=2e-3)
 
 
+def test_bushing_export_refers_the_offsets_to_the_rest_tension():
+    """The procedure of 5.2.2 subtracts the mean tension, so the fitted a1, a2 are relative
+    to it; Table 5.3's are relative to the rest tension (the preload, 300 N on the bench).
+    The rest tension found in the log is the preload within 0.5 N, and the exported set's
+    a's are Table 5.3's within two of their fitted 95 % half-widths (the fit's own are off
+    by mean - rest, several newtons)."""
+    from cdhr_design.identification.export import to_params
+
+    b = bench.bushing_bench(seed=5)
+    fit = identify_bushing([_log(b)])
+    tension = fit.data["tension"]
+    np.testing.assert_allclose(tension["rest_N"], 300.0, atol=0.5)
+    shift = tension["mean_N"] - tension["rest_N"]
+    assert np.max(np.abs(shift)) > 2.0
+    table = params.load_robot("gear_joint_bench").bushing_friction
+    out = to_params(fit).bushing_friction
+    for c in ("a1", "a2"):
+        for k in (0, 1):
+            half = fit.half_width(f"cable{k + 1}.{c}")
+            assert abs(getattr(out, c)[k] - getattr(table, c)[k]) <= 2 * half, (c, k)
+            assert getattr(out, c)[k] == pytest.approx(fit.value(f"cable{k + 1}.{c}")
+                                                       + shift[k], abs=1e-12)
+    assert "rest tension" in fit.message
+
+
 def test_cable_recovers_table_a2():
     logs = bench.cable_bench(seed=11)
     fit = identify_cable([_log(b, f"e{i}") for i, b in enumerate(logs)],
