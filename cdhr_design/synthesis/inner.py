@@ -253,10 +253,11 @@ def design_inner_loop(robot: Robot | str = "planar6_ansaldo", joint: int = 5, *,
     gen, _ = mixed_sensitivity_plant(nom, w, unc, paper=paper)
     syn = hinf_syn(gen, nmeas=1, ncon=1, backoff=backoff, method=method)
     full = syn.controller
-    reduced, red_note = least_order(reduce_fast_modes(full, cutoff), plants.loop, req)
+    eps = None if paper else float(np.min(np.abs(control.ss(w.W1).poles())))
+    reduced, red_note = least_order(reduce_fast_modes(full, cutoff), plants.loop, req,
+                                    eps=eps)
     int_note = "no integrator restored (printed weights)"
     if not paper:
-        eps = float(np.min(np.abs(control.ss(w.W1).poles())))
         candidate, int_note = restore_integrator(reduced, eps)
         if verify(candidate, plants.loop, req).passed or not verify(
                 reduced, plants.loop, req).passed:

@@ -12,7 +12,21 @@ import numpy as np
 from .requirements import Requirements
 from .verification import verify
 
-__all__ = ["least_order", "reduce_fast_modes", "restore_integrator"]
+__all__ = ["least_order", "near_integrator", "reduce_fast_modes", "restore_integrator"]
+
+
+def _separate(a, b, c, first):
+    """Split (a, b, c) into two decoupled parts, the modes where ``first(re, im)`` holds
+    and the others (ordered real Schur form, block-diagonalised by a Sylvester equation):
+    ((a1, b1, c1), (a2, b2, c2)) with the transfer function the sum of the two."""
+    from scipy import linalg
+
+    t, z, n1 = linalg.schur(a, output="real", sort=first)
+    b1, c1 = z.T @ b, c @ z
+    t11, t12, t22 = t[:n1, :n1], t[:n1, n1:], t[n1:, n1:]
+    x = linalg.solve_sylvester(t11, -t22, -t12)
+    return ((t11, b1[:n1] - x @ b1[n1:], c1[:, :n1]),
+            (t22, b1[n1:], c1[:, :n1] @ x + c1[:, n1:]))
 
 
 def reduce_fast_modes(controller: control.StateSpace, cutoff: float = 500.0
@@ -23,23 +37,24 @@ def reduce_fast_modes(controller: control.StateSpace, cutoff: float = 500.0
     form (slow block first), block-diagonalised by a Sylvester equation, then the fast
     block replaced by its static gain.
     """
-    from scipy import linalg
-
     k = control.ss(controller)
     a, b, c, d = (np.atleast_2d(np.asarray(m, float)) for m in (k.A, k.B, k.C, k.D))
     mag = np.abs(np.linalg.eigvals(a))
     if np.all(mag < cutoff) or np.all(mag >= cutoff):
         return k
     thr = mag[mag < cutoff].max()
-    t, z, n1 = linalg.schur(a, output="real",
-                            sort=lambda re, im: np.hypot(re, im) <= thr * (1 + 1e-9))
-    b1, c1 = z.T @ b, c @ z
-    t11, t12, t22 = t[:n1, :n1], t[:n1, n1:], t[n1:, n1:]
-    x = linalg.solve_sylvester(t11, -t22, -t12)
-    bs = b1[:n1] - x @ b1[n1:]
-    cs, cf = c1[:, :n1], c1[:, :n1] @ x + c1[:, n1:]
-    d_red = d - cf @ np.linalg.solve(t22, b1[n1:])
-    return control.ss(t11, bs, cs, d_red)
+    (a1, b1, c1), (a2, b2, c2) = _separate(
+        a, b, c, lambda re, im: np.hypot(re, im) <= thr * (1 + 1e-9))
+    return control.ss(a1, b1, c1, d - c2 @ np.linalg.solve(a2, b2))
+
+
+def near_integrator(controller: control.StateSpace, eps: float) -> complex | None:
+    """The real controller pole within a factor two of ``eps`` [rad/s] (W1's
+    near-integrator), the closest one; None when there is none."""
+    poles = control.ss(controller).poles()
+    real = [p for p in poles if abs(p.imag) < 1e-12 and p.real < 0
+            and 0.5 * eps <= abs(p.real) <= 2 * eps]
+    return min(real, key=lambda v: abs(abs(v.real) - eps)) if real else None
 
 
 def restore_integrator(controller: control.StateSpace, eps: float
@@ -56,12 +71,8 @@ def restore_integrator(controller: control.StateSpace, eps: float
     Unchanged (with the reason) when no real pole lies within a factor two of eps.
     """
     k = control.ss(controller)
-    poles = k.poles()
-    real = [p for p in poles if abs(p.imag) < 1e-12 and p.real < 0]
-    if not real:
-        return k, "no integrator restored (no real controller pole)"
-    p = min(real, key=lambda v: abs(abs(v.real) - eps))
-    if not 0.5 * eps <= abs(p.real) <= 2 * eps:
+    p = near_integrator(k, eps)
+    if p is None:
         return k, (f"no integrator restored (no real pole near eps = {eps:.3g} rad/s)")
     s = control.tf("s")
     with warnings.catch_warnings():
@@ -72,19 +83,46 @@ def restore_integrator(controller: control.StateSpace, eps: float
 
 
 def least_order(controller: control.StateSpace, plant, req: Requirements,
-                min_order: int = 1) -> tuple[control.StateSpace, str]:
+                min_order: int = 1, eps: float | None = None
+                ) -> tuple[control.StateSpace, str]:
     """Balanced truncation (DC gain matched) of a stable ``controller`` to the least order,
     from ``min_order`` up, whose loop with ``plant`` still meets every Table 3.1 line; the
-    controller itself if no lower order does (B.11/B.12 are third order)."""
+    controller itself if no lower order does (B.11/B.12 are third order).
+
+    With ``eps`` [rad/s] the near-integrator (:func:`near_integrator`) is kept exactly:
+    the controller is split into that mode and the rest (block-diagonal, the transfer
+    function their sum), only the rest truncated -- balanced truncation of the whole
+    would weigh the slow mode by its Hankel singular value and may move it (a pole at
+    -1.5e-3 rad/s went to -0.13 rad/s on one joint), leaving no integrator to restore.
+    """
     k = control.ss(controller)
     if k.nstates <= min_order or np.any(np.real(k.poles()) >= 0):
         return k, f"kept at {k.nstates} states"
-    for order in range(min_order, k.nstates):
+    slow = None if eps is None else near_integrator(k, eps)
+    if slow is None or k.nstates == 1:
+        candidates = ((o, lambda o=o: control.balred(k, o, method="matchdc"))
+                      for o in range(min_order, k.nstates))
+        kept = ""
+    else:
+        a, b, c, d = (np.atleast_2d(np.asarray(m, float)) for m in (k.A, k.B, k.C, k.D))
+        (a1, b1, c1), (a2, b2, c2) = _separate(
+            a, b, c, lambda re, im: abs(complex(re, im) - slow) <= 1e-9 * max(1.0, abs(slow)))
+        mode, rest = control.ss(a1, b1, c1, 0.0), control.ss(a2, b2, c2, d)
+
+        def truncated(order):
+            if order == 0:
+                return mode + control.ss([], [], [], rest.dcgain())
+            return mode + control.balred(rest, order, method="matchdc")
+
+        candidates = ((o, lambda o=o: truncated(o - 1)) for o in range(max(min_order, 1),
+                                                                      k.nstates))
+        kept = f", the near-integrator at {slow.real:.3g} rad/s kept"
+    for order, make in candidates:
         try:
-            cand = control.balred(k, order, method="matchdc")
+            cand = make()
         except (ValueError, np.linalg.LinAlgError, control.ControlArgument):
             continue
         if verify(cand, plant, req).passed:
-            return control.ss(cand), (f"balanced truncation {k.nstates} -> {order} states, "
-                                      "the least order meeting every requirement")
+            return control.ss(cand), (f"balanced truncation {k.nstates} -> {order} states"
+                                      f"{kept}, the least order meeting every requirement")
     return k, f"kept at {k.nstates} states (no lower order meets every requirement)"

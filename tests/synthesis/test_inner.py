@@ -176,6 +176,40 @@ def test_restore_integrator_changes_only_the_low_frequencies():
     assert "no integrator restored" in note2 and same.nstates == k.nstates
 
 
+def test_mode_split_is_exact_and_keeps_the_near_integrator():
+    """The block-diagonal split of a controller into its near-integrator mode and the rest
+    sums to the same transfer function (1e-9), and the mode keeps its pole exactly."""
+    from cdhr_design.synthesis.reduction import _separate, near_integrator
+
+    s = control.tf("s")
+    k = control.ss(5.0 * (s + 1.6) * (s + 1e-4) * (s + 30)
+                   / ((s + 1.5e-3) * (s**2 + 52 * s + 1376) * (s + 200)))
+    p = near_integrator(k, 1.5e-3)
+    assert p.real == pytest.approx(-1.5e-3, rel=1e-9)
+    a, b, c, d = (np.atleast_2d(np.asarray(m, float)) for m in (k.A, k.B, k.C, k.D))
+    (a1, b1, c1), (a2, b2, c2) = _separate(a, b, c, lambda re, im: abs(complex(re, im) - p)
+                                           <= 1e-9)
+    assert a1.shape == (1, 1) and a1[0, 0] == pytest.approx(-1.5e-3, rel=1e-9)
+    total = control.ss(a1, b1, c1, 0) + control.ss(a2, b2, c2, d)
+    w = np.logspace(-5, 4, 40)
+    np.testing.assert_allclose(control.frequency_response(total, w).complex.ravel(),
+                               control.frequency_response(k, w).complex.ravel(), rtol=1e-9)
+    assert near_integrator(k, 1.0) is None
+
+
+def test_reduced_controllers_keep_their_integrator():
+    """Planar joint 3 (derived weights, Riccati path): the reduction keeps W1's
+    near-integrator, so the reduced controller has its pole at the origin (balanced
+    truncation of the whole controller moved it to -0.13 rad/s and the whole-arm
+    optimiser, which needs one integrator per joint, refused the start)."""
+    from cdhr_design.synthesis.inner import design_inner_loop
+
+    d = design_inner_loop("planar6_ansaldo", 3, robust=False, method="riccati")
+    poles = control.ss(d.reduced).poles()
+    assert np.sum(np.abs(poles) < 1e-9) == 1
+    assert d.passed
+
+
 def test_design_speaks_the_result_protocol(design, tmp_path):
     """The design, its verifications and its synthesis answer passed / status / table /
     to_dict / to_json alike; each Table 3.1 line is a '<=' Check (cli JSON keys kept)."""
