@@ -9,7 +9,11 @@ and the linearised closed loop" and "pulleys for the spatial robot's joints").
    from the rest pose, through the validator, and its sampled closed loop linearised at
    the rest pose; the same for the whole-arm design; the arm design once more on the plant
    with the eq. (5.1) drive friction switched off (diagnosis).
-4. The gravity torque of each joint over the joint limits: the share its own angle
+4. Sliding-cable friction (section 6.2): the arm design on the plant with the ASSUMED
+   bushing friction of eq. (5.13), without and with its feed-forward, and against the
+   frictionless plant; the full settings add a robustness sweep of the plant's friction
+   (Table 5.3's intervals, and the whole law scaled by 0.7 and 1.3).
+5. The gravity torque of each joint over the joint limits: the share its own angle
    explains, the best fixed pulley's residual (the configuration-dependent case of 6.2),
    and for the joints their own angle dominates a chapter 4 pulley pair and what it
    leaves over the configurations.
@@ -129,6 +133,8 @@ def run(out_dir=None, fast: bool = True) -> dict:
               f"({', '.join(m.dominant_states)})")
     _inner(study)
     _runs(study)
+    if study.bushing is not None:
+        print(study.bushing.table())
     if study.gravity is not None:
         print(study.gravity.table())
         several = [i for i in range(study.gravity.n) if i not in study.gravity.dominant]
@@ -143,6 +149,8 @@ def run(out_dir=None, fast: bool = True) -> dict:
         out.mkdir(parents=True, exist_ok=True)
         study.to_json(out / "ch5_spatial_robot.json")
         study.plot(out / "ch5_spatial_runs.png")
+        if study.bushing is not None:
+            study.bushing.plot(out / "ch5_spatial_bushing_feedforward.png")
         if study.gravity is not None:
             study.gravity.plot(out / "ch5_spatial_gravity.png")
         for p in study.pulleys:

@@ -33,19 +33,20 @@ validator's e_dF) and the joint tracking error q_d - q.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..models import actuator as act
-from ..models import cable as cab
-from ..models import friction as fri
-from ..models.friction import bushing_force, harmonic_drive_torque
-from ..models.joint_chain import chain_component
-from ..models.ports import Port, assemble, component
-from ..models.robots import ModelOptions, RobotModel, build, chain_of
+from ..models.friction import (
+    BUSHING_LAWS,
+    BUSHING_SMOOTHING_M_S,
+    bushing_force,
+    harmonic_drive_torque,
+    passive_bushing_force,
+)
+from ..models.robots import build, chain_of
 from ..models.routing import jacobian_for
 from ..models.system import System
 from ..params import BushingFriction, Robot
@@ -60,7 +61,7 @@ __all__ = ["BUSHING_SMOOTHING_M_S", "FF_SMOOTHING_M_S", "LAWS", "CascadeGains", 
 
 #: readings of eq. (5.13) in the plant: ``"table"`` (the library's element, F_a as
 #: printed) and ``"passive"`` (5.13's magnitude, opposing the sliding)
-LAWS = ("table", "passive")
+LAWS = BUSHING_LAWS
 #: tanh width of the reference sliding direction in the feed-forward [m/s] (assumed: 15 %
 #: of the peak sliding speed; the drive cannot step the cable force by the 400 N of a
 #: reversal, and with 1e-4 m/s the loop saturates and loses the joint, measured)
@@ -69,52 +70,14 @@ FF_SMOOTHING_M_S = 5e-4
 #: joint range of 5.1.2)
 DIVERGED_RAD = 0.5
 
-#: tanh width of the sliding direction in the plant's bushing element [m/s] (assumed: the
-#: fixed-step integrator needs a smooth switch; 3 % of the peak sliding speed)
-BUSHING_SMOOTHING_M_S = 1e-4
-
-
-
-def passive_bushing_force(F, q, v_s, *, smoothing: float | None = None, **coeffs):
-    """Sliding-cable friction with the magnitude of eq. (5.13), always opposing the
-    sliding: sign(v_s) |F_a(F, q, v_s)| [N] (0 at rest).
-
-    With Table 5.3's coefficients eq. (5.13) as printed changes sign inside the range
-    (the fit describes the measured tension deviation, not only friction), so the
-    element it gives supplies energy; this reading keeps 5.13's magnitude and makes
-    F_a v_s >= 0.  ``smoothing``: tanh width of the direction switch [m/s]; the
-    coefficients as in :func:`~cdhr_design.models.friction.bushing_force`.
-    """
-    pos = ca.fabs(bushing_force(F, q, 1.0, **coeffs))
-    neg = ca.fabs(bushing_force(F, q, -1.0, **coeffs))
-    s = ca.sign(v_s) if smoothing is None else ca.tanh(v_s / smoothing)
-    return s * ((1 + s) / 2 * pos + (1 - s) / 2 * neg)
-
-
-def _passive_bushing(params: BushingFriction, smoothing: float | None):
-    """One joint's bushing element with :func:`passive_bushing_force` (ports and signals
-    of :func:`~cdhr_design.models.friction.bushing_friction`)."""
-    dF, vj_in = ca.SX.sym("bushing_dF"), ca.SX.sym("bushing_vj")
-    q, f1, f2 = ca.SX.sym("bushing_q"), ca.SX.sym("bushing_F1"), ca.SX.sym("bushing_F2")
-    vj = -vj_in
-    co = [{c: float(getattr(params, c)[k]) for c in COEFFS} for k in (0, 1)]
-    fa1 = passive_bushing_force(f1, q, vj, smoothing=smoothing, **co[0])
-    fa2 = passive_bushing_force(f2, q, -vj, smoothing=smoothing, **co[1])
-    return component(
-        "bushing", ports=[Port("cable", "effort_in", dF, vj, "N", "m/s"),
-                          Port("joint", "flow_in", vj_in, dF - (fa1 - fa2), "N", "m/s")],
-        dissipation=(fa1 - fa2) * vj, signal_inputs=[("q", q), ("F1", f1), ("F2", f2)],
-        signals=[("Fa1", fa1), ("Fa2", fa2)],
-        description="sliding-cable friction, magnitude of eq. (5.13), opposing the sliding")
 
 
 def bench_plant(robot: Robot, law: str = "passive",
                 smoothing: float = BUSHING_SMOOTHING_M_S) -> System:
     """The bench in torque mode (driver current loop, motor, harmonic-drive friction
     eq. (5.1), four-element cable pair, gear joint eq. (5.5)) with the bushing element of
-    ``law`` (:data:`LAWS`): ``"table"`` is
-    :func:`~cdhr_design.models.robots.build` with ``bushing=True``; ``"passive"`` the same
-    assembly with :func:`passive_bushing_force`.
+    ``law`` (:data:`LAWS`): :func:`~cdhr_design.models.robots.build` with ``bushing=True``
+    and that reading of eq. (5.13) (:func:`~cdhr_design.models.friction.bushing_friction`).
 
     Raises
     ------
@@ -123,28 +86,9 @@ def bench_plant(robot: Robot, law: str = "passive",
     """
     if law not in LAWS:
         raise InputError(f"bushing law must be one of {LAWS}, got {law!r}")
-    if law == "table":
-        return build(robot, actuator="torque_mode", bushing=True, bushing_smoothing=smoothing)
-    m, n_t, mat = robot.motor, robot.transmission_ratio, robot.cable_material
-    hf = robot.harmonic_friction
-    comps = [act.actuator(1, resistance=m.resistance, inductance=m.inductance,
-                          torque_constant=m.torque_constant, inertia=robot.motor_inertia,
-                          damping=m.damping, ratio=n_t, kind="torque_mode",
-                          kp=robot.driver.kp, ki=robot.driver.ki),
-             cab.cable_pair(1, length=robot.cables.length, preload=robot.cables.preload,
-                            K1=mat.K1, c2=mat.c2, K3=mat.K3, c3=mat.c3),
-             chain_component(chain_of(robot), jacobian_for(robot)),
-             fri.harmonic_friction(1, alpha=hf.alpha, beta=hf.beta),
-             _passive_bushing(robot.bushing_friction, smoothing)]
-    sys_ = assemble(robot.name, comps,
-                    bonds=[("actuator.cable", "cables.actuator"),
-                           ("actuator.friction", "friction.motor"),
-                           ("cables.joint", "bushing.cable"), ("bushing.joint", "chain.cables")],
-                    links=[("chain.q", "bushing.q"), ("cables.F1", "bushing.F1"),
-                           ("cables.F2", "bushing.F2")])
-    opts = ModelOptions(actuator="torque_mode", bushing=True, bushing_smoothing=smoothing)
-    return replace(sys_, robot_model=RobotModel(robot=robot, options=opts,
-                                                chain=chain_of(robot)))
+    return build(robot, actuator="torque_mode", bushing=True, bushing_law=law,
+                 bushing_smoothing=smoothing)
+
 
 @dataclass(frozen=True)
 class CascadeGains:

@@ -24,7 +24,12 @@ The steps:
    also validated on the plant with the harmonic-drive friction of eq. (5.1) scaled to
    1e-6 and the cascade's friction feed-forward (eq. (5.1) at the reference speed) off:
    the share of the tracking error the drive friction still causes with the feed-forward.
-4. **Gravity.**  :func:`~.spatial_gravity.gravity_dependence` over the joint limits and,
+4. **Sliding-cable friction.**  When the set has ``[bushing_friction]`` (ASSUMED for
+   ``spatial5_concept``), the arm design (or the per-joint one) on the plant with the
+   friction of eq. (5.13), without and with its feed-forward
+   (:func:`~.spatial_feedforward.bushing_feedforward_study`; the full settings add two
+   plants drawn in Table 5.3's intervals and the friction scaled by 0.7 and 1.3).
+5. **Gravity.**  :func:`~.spatial_gravity.gravity_dependence` over the joint limits and,
    for each joint whose own angle explains at least half its gravity torque's variance,
    a pulley pair (:func:`~.spatial_gravity.pulley_compensation`) designed at a
    representative pose: the sampled configuration whose sweep of g_J over q_J is closest
@@ -195,6 +200,8 @@ class SpatialStudy(Result):
     gravity : the gravity-torque dependence
     pulleys : the pulley pairs on the joints their own angle dominates
     fast : the quick settings were used
+    bushing : the sliding-cable feed-forward study
+        (:class:`~.spatial_feedforward.BushingFeedforwardStudy`), None when not run
     """
 
     robot: Robot
@@ -206,6 +213,7 @@ class SpatialStudy(Result):
     gravity: GravityDependence | None
     pulleys: tuple[PulleyCompensation, ...]
     fast: bool = True
+    bushing: Any = None
 
     @property
     def checks(self) -> tuple[Check, ...]:
@@ -250,6 +258,8 @@ class SpatialStudy(Result):
                         "their limits)")
             if r.modes is not None:
                 rows.append("  " + r.modes.table().replace("\n", "\n  "))
+        if self.bushing is not None:
+            rows += ["", self.bushing.table()]
         if self.gravity is not None:
             rows += ["", self.gravity.table()]
         rows += [p.table() for p in self.pulleys]
@@ -275,6 +285,8 @@ class SpatialStudy(Result):
                          for r in self.runs],
                 "arm": None if self.arm is None else {"passed": self.arm.passed,
                                                       "failing": list(self.arm.failing)},
+                "bushing_feedforward": None if self.bushing is None else
+                self.bushing.to_dict(),
                 "gravity": None if self.gravity is None else self.gravity.to_dict(),
                 "pulleys": [p.to_dict() for p in self.pulleys],
                 "checks": {c.name: c.to_dict() for c in self.checks}}
@@ -307,7 +319,7 @@ def representative_pose(robot: Robot, dependence: GravityDependence, joint: int,
 
 
 def spatial_study(robot: Robot | str = "spatial5_concept", *, fast: bool = True,
-                  arm: bool = True, diagnose_friction: bool = True,
+                  arm: bool = True, diagnose_friction: bool = True, bushing: bool = True,
                   gravity_samples: int | None = None, q_limits=None, seed: int = 0,
                   progress=None) -> SpatialStudy:
     """The spatial robot through the tools (module docstring).
@@ -325,6 +337,8 @@ def spatial_study(robot: Robot | str = "spatial5_concept", *, fast: bool = True,
         starting from the inner loops of step 2 and the outer gains of its rule)
     diagnose_friction : validate the arm design also on the plant without harmonic-drive
         friction (eq. (5.1) scaled by 1e-6)
+    bushing : run the sliding-cable feed-forward study (step 4) when the set has
+        ``[bushing_friction]``
     gravity_samples : number of configurations sampled (default by ``fast``); 0: skip the
         gravity and pulley part
     q_limits : (q_min, q_max) [rad] for the gravity sample and the arm design's grid;
@@ -385,6 +399,13 @@ def spatial_study(robot: Robot | str = "spatial5_concept", *, fast: bool = True,
                 runs.append(cascade_run("arm design, no drive friction",
                                         arm_res.design.with_(friction_feedforward=False),
                                         traj, rest.q, linearise=False, plant=plant))
+    ff_study = None
+    if bushing and robot.bushing_friction is not None:
+        from .spatial_feedforward import bushing_feedforward_study
+
+        ff_study = bushing_feedforward_study(
+            arm_res.design if arm_res is not None else per_joint, traj,
+            samples=0 if fast else 2, scales=() if fast else (0.7, 1.3), progress=say)
     samples = (600 if fast else 4000) if gravity_samples is None else int(gravity_samples)
     gravity, pulleys = None, []
     if samples > 0:
@@ -399,4 +420,4 @@ def spatial_study(robot: Robot | str = "spatial5_concept", *, fast: bool = True,
                 methods=("convex",) if fast else ("convex", "refined")))
     return SpatialStudy(robot=robot, rest=rest, inner=inner, trajectory=traj,
                         runs=tuple(runs), arm=arm_res, gravity=gravity,
-                        pulleys=tuple(pulleys), fast=fast)
+                        pulleys=tuple(pulleys), fast=fast, bushing=ff_study)

@@ -29,12 +29,17 @@ def parse_trajectory(spec: str | None, n: int):
 def run_setup(args, default_trajectory: str | None = None):
     """Robot, checked trajectory, design and hardware of ``cdhr validate``/``robustness``
     (the trajectory is checked before the design is synthesised)."""
-    from ..params import load_robot
+    from ..params import ParameterError, load_robot
     from ..validation.hardware import HardwareModel
 
     robot = load_robot(args.robot)
     traj = parse_trajectory(args.trajectory or default_trajectory, robot.n_joints)
     traj.check(robot)
+    for flag, on in (("--sliding-friction", args.sliding_friction),
+                     ("--bushing-feedforward", args.bushing_feedforward)):
+        if on and robot.bushing_friction is None:
+            raise ParameterError(f"{flag}: robot {robot.name} has no [bushing_friction] "
+                                 "section (eq. (5.13), Table 5.3)")
     design = design_from_args(args)
     hw = HardwareModel.ideal() if args.ideal_hardware else HardwareModel(seed=args.seed)
     return robot, traj, design, hw
@@ -49,7 +54,8 @@ def design_from_args(args):
 
     robot = load_robot(args.robot)
     switches = dict(gravity_compensation=not args.no_gravity_compensation,
-                    friction_feedforward=not args.no_friction_feedforward)
+                    friction_feedforward=not args.no_friction_feedforward,
+                    bushing_feedforward=args.bushing_feedforward)
     if not args.controllers:
         kp, kd = args.outer_gains or (225.0, 21.21)
         design = synthesised_design(robot, kp=kp, kd=kd, outer_reading=args.outer_reading,
@@ -109,7 +115,7 @@ def cmd_validate(args) -> int:
         print(closed_loop_modes(design, poses[0]).table())
         print(margin.describe())
         print(f"least damping ratio over the poses: {np.min(margin.damping):+.4f}")
-    report = validate(design, traj, hardware=hw)
+    report = validate(design, traj, hardware=hw, bushing=args.sliding_friction)
     print(report.table())
     for note in report.notes:
         print(f"  {note}")
@@ -137,7 +143,7 @@ def cmd_robustness(args) -> int:
             raise ParameterError("--compile yes: no C compiler (gcc) on PATH")
         compile_c = False
     fn = partial(validation_sample, design=design, trajectory=traj, hardware=hw,
-                 compile_c=compile_c)
+                 compile_c=compile_c, bushing=args.sliding_friction)
     try:
         res = robustness(robot, fn, args.samples, args.seed, executor=args.executor,
                          workers=args.workers, scheduler=args.scheduler, progress=True)

@@ -32,6 +32,12 @@ def add_design_args(p) -> None:
                    help="leave g(q) out of the outer law eq. (3.16)")
     p.add_argument("--no-friction-feedforward", action="store_true",
                    help="leave the screw-nut friction eq. (2.22) out of the feed-forward")
+    p.add_argument("--sliding-friction", action="store_true",
+                   help="simulate the plant with the sliding-cable friction eq. (5.13) of "
+                   "its [bushing_friction] (passive reading)")
+    p.add_argument("--bushing-feedforward", action="store_true",
+                   help="add eq. (5.13) of each cable at the reference motion to the force "
+                   "reference (section 6.2; needs [bushing_friction])")
     p.add_argument("--inner-gain", type=positive_float, default=1.0,
                    help="multiply every inner controller's gain (robustness checks)")
     p.add_argument("--trajectory", help="Q0:Q1:VMAX:AMAX for every joint (default: the "

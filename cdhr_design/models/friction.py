@@ -83,6 +83,31 @@ def bushing_force(F, q, v_s, *, a1, a2, b11, b12, b21, b22, c1, c2,
     return s**2 * ((1 + s) / 2 * pos + (1 - s) / 2 * neg)
 
 
+def passive_bushing_force(F, q, v_s, *, smoothing: float | None = None, **coeffs):
+    """Sliding-cable friction with the magnitude of eq. (5.13), always opposing the
+    sliding: sign(v_s) |F_a(F, q, v_s)| [N] (0 at rest).
+
+    With Table 5.3's coefficients eq. (5.13) as printed changes sign inside the range
+    (the fit describes the measured tension deviation, not only friction), so the
+    element it gives supplies energy; this reading keeps 5.13's magnitude and makes
+    F_a v_s >= 0.  ``smoothing``: tanh width of the direction switch [m/s]; the
+    coefficients as in :func:`bushing_force`.
+    """
+    pos = ca.fabs(bushing_force(F, q, 1.0, **coeffs))
+    neg = ca.fabs(bushing_force(F, q, -1.0, **coeffs))
+    s = ca.sign(v_s) if smoothing is None else ca.tanh(v_s / smoothing)
+    return s * ((1 + s) / 2 * pos + (1 - s) / 2 * neg)
+
+
+#: tanh width of the sliding direction in a simulated bushing element [m/s] (assumed: a
+#: fixed-step integrator needs a smooth switch; 3 % of the bench's peak sliding speed)
+BUSHING_SMOOTHING_M_S = 1e-4
+
+#: readings of eq. (5.13) in a bushing element: ``"table"`` (F_a as printed, with Table
+#: 5.3's coefficients it supplies energy) and ``"passive"`` (its magnitude, opposing the
+#: sliding: :func:`passive_bushing_force`)
+BUSHING_LAWS = ("table", "passive")
+
 LAWS = ("exact", "karnopp", "tanh")
 
 
@@ -156,14 +181,16 @@ def harmonic_friction(n: int, *, alpha, beta, name: str = "friction") -> Compone
         description=f"{n} harmonic-drive friction elements eq. (5.1)")
 
 
-def bushing_friction(n: int, *, params, smoothing: float | None = None,
+def bushing_friction(n: int, *, params, smoothing: float | None = None, law: str = "table",
                      name: str = "bushing") -> Component:
     """Sliding-cable friction eq. (5.13) between the cable pairs and the chain.
 
     The force reaching the joint from cable k is its tension minus its bushing friction
     F_ak, so the chain receives dF - (F_a1 - F_a2). The sliding velocity of cable 1 is
-    the anchor velocity v_j, that of cable 2 is -v_j. ``params`` is a
-    :class:`~cdhr_design.params.BushingFriction` (same coefficients for every joint).
+    the anchor velocity v_j, that of cable 2 is -v_j; the bend is the joint's own angle
+    q_j (one bushing per cable, at the joint it drives, as on the bench of Fig. 5.4).
+    ``params`` is a :class:`~cdhr_design.params.BushingFriction` (same coefficients for
+    every joint); ``law`` one of :data:`BUSHING_LAWS`.
 
     Ports ``"cable"`` (effort_in: dF of the cable pair) and ``"joint"`` (flow_in);
     signal inputs ``q`` (joint angle [rad]), ``F1``, ``F2`` [N]; signals ``Fa1``,
@@ -174,12 +201,15 @@ def bushing_friction(n: int, *, params, smoothing: float | None = None,
     vj = -vj_in
     q = ca.SX.sym(f"{name}_q", n)
     F1, F2 = ca.SX.sym(f"{name}_F1", n), ca.SX.sym(f"{name}_F2", n)
+    if law not in BUSHING_LAWS:
+        raise InputError(f"bushing law must be one of {BUSHING_LAWS}, got {law!r}")
+    force = bushing_force if law == "table" else passive_bushing_force
     co = {k: np.asarray(getattr(params, k), float) for k in
           ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")}
-    fa1 = ca.vertcat(*[bushing_force(F1[i], q[i], vj[i], smoothing=smoothing,
-                                     **{k: v[0] for k, v in co.items()}) for i in range(n)])
-    fa2 = ca.vertcat(*[bushing_force(F2[i], q[i], -vj[i], smoothing=smoothing,
-                                     **{k: v[1] for k, v in co.items()}) for i in range(n)])
+    fa1 = ca.vertcat(*[force(F1[i], q[i], vj[i], smoothing=smoothing,
+                             **{k: float(v[0]) for k, v in co.items()}) for i in range(n)])
+    fa2 = ca.vertcat(*[force(F2[i], q[i], -vj[i], smoothing=smoothing,
+                             **{k: float(v[1]) for k, v in co.items()}) for i in range(n)])
     out = dF - (fa1 - fa2)
     return component(
         name, ports=[Port("cable", "effort_in", dF, vj, "N", "m/s"),
@@ -187,4 +217,4 @@ def bushing_friction(n: int, *, params, smoothing: float | None = None,
         dissipation=ca.dot(fa1 - fa2, vj),
         signal_inputs=[("q", q), ("F1", F1), ("F2", F2)],
         signals=[("Fa1", fa1), ("Fa2", fa2)],
-        description=f"{n} sliding-cable bushing friction elements eq. (5.13)")
+        description=f"{n} sliding-cable bushing friction elements eq. (5.13), {law} reading")

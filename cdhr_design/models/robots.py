@@ -60,6 +60,9 @@ class ModelOptions:
         simulator uses, see :func:`for_simulation`) or ``"tanh"`` (smoothed sign).
     friction_band : float
         Karnopp band / tanh width [rad/s of the motor].
+    bushing_law : str
+        Reading of eq. (5.13) (:data:`~cdhr_design.models.friction.BUSHING_LAWS`):
+        ``"table"`` as printed, ``"passive"`` its magnitude opposing the sliding.
     bushing_smoothing : float or None
         None: exact direction switch in 5.13; a number: tanh width [m/s].
     voltage_limit : bool
@@ -85,6 +88,7 @@ class ModelOptions:
     bushing: bool = False
     friction_law: str = "exact"
     friction_band: float = 1e-2
+    bushing_law: str = "table"
     bushing_smoothing: float | None = None
     voltage_limit: bool = False
     cable_damping_time: float = 0.0
@@ -308,7 +312,8 @@ def build(robot: Robot | str, options: ModelOptions | None = None, **kw) -> Syst
         if robot.bushing_friction is None:
             raise ModelError(f"robot {robot.name!r} has no [bushing_friction] parameters")
         comps.append(fri.bushing_friction(n, params=robot.bushing_friction,
-                                          smoothing=opts.bushing_smoothing))
+                                          smoothing=opts.bushing_smoothing,
+                                          law=opts.bushing_law))
         bonds += [("cables.joint", "bushing.cable"), ("bushing.joint", "chain.cables")]
         links += [("chain.q", "bushing.q"), ("cables.F1", "bushing.F1"),
                   ("cables.F2", "bushing.F2")]

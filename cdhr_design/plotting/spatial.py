@@ -10,7 +10,8 @@ import numpy as np
 
 from .save import save_figure
 
-__all__ = ["plot_gravity_dependence", "plot_pulley_residual", "plot_spatial_runs"]
+__all__ = ["plot_bushing_feedforward", "plot_gravity_dependence", "plot_pulley_residual",
+           "plot_spatial_runs"]
 
 
 def _finish(fig, path):
@@ -42,6 +43,28 @@ def plot_spatial_runs(study, path=None):
         ax.grid(True, alpha=0.3)
     axes[0, 0].set_ylabel("e_q = q_ref - q [mrad]")
     axes[0, 0].legend(fontsize=7)
+    return _finish(fig, path)
+
+
+def plot_bushing_feedforward(study, path=None):
+    """Joint position error [mrad] per joint on the plant without sliding friction, and
+    with it without and with the eq. (5.13) feed-forward, one panel per run
+    (:class:`~cdhr_design.analysis.spatial_feedforward.BushingFeedforwardStudy`); returns
+    the Figure."""
+    import matplotlib.pyplot as plt
+
+    runs = (study.frictionless, study.without, study.with_ff)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.6), sharey=True)
+    for ax, r in zip(axes, runs, strict=True):
+        rep = r.report
+        if rep.t.size:
+            for k, nm in enumerate(rep.joint_names):
+                ax.plot(rep.t, 1e3 * (rep.q_ref[:, k] - rep.q[:, k]), lw=0.8, label=nm)
+        ax.set_title(f"{r.label}: RMS {1e3 * r.tracking_rms_all:.3g} mrad", fontsize=9)
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("e_q = q_ref - q [mrad]")
+    axes[0].legend(fontsize=7)
     return _finish(fig, path)
 
 

@@ -384,6 +384,7 @@ class ArmDesignResult(Result):
                                 "K_P [N m/rad], K_D [N m s/rad]")},
             "feedforward": {"friction": self.design.friction_feedforward,
                             "velocity": self.design.velocity_feedforward,
+                            "sliding_cables": self.design.bushing_feedforward,
                             "gravity_compensation": self.design.gravity_compensation},
             "poses_rad": self.poses.tolist(),
             "cable_damping_range_s": list(self.damping_range),

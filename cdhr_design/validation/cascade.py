@@ -22,6 +22,11 @@ Every sample (200 Hz, zero-order hold as on the real-time target):
    ``friction_band``), or for a harmonic-drive robot (chapter 5) the friction eq. (5.1)
    alpha atan(beta omega_r) (already smooth), and the viscous torque c_m omega_r that
    makes the nut follow the joint (the d_a disturbance of Fig. 3.5);
+   with ``bushing_feedforward`` (section 6.2, a chapter 5 robot) the force reference also
+   gets the sliding-cable friction of eq. (5.13) the bushings will take away,
+   F_a1(F_1, q_d, v_d) - F_a2(F_2, q_d, -v_d), passive reading, at the reference sliding
+   velocity v_d = J_l(q_d) qdot_d (eq. (5.8)) with the measured tensions and the
+   direction tanh(v_d / ``bushing_band``);
 5. the motor torque command u k_m i_n / 1000 + feed-forward, clipped at k_m i_max when
    the current limit is on.
 """
@@ -31,7 +36,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..models.friction import harmonic_drive_torque, screw_nut_torque
+from ..models.friction import harmonic_drive_torque, passive_bushing_force, screw_nut_torque
 from ..models.robots import chain_of
 from ..models.routing import jacobian_for
 from ..synthesis.outer import pd_gravity_force
@@ -90,6 +95,12 @@ class CascadeController:
             h = r.harmonic_friction
             self._harmonic = dict(alpha=ca.DM(np.asarray(h.alpha, float) * np.ones(self.n)),
                                   beta=ca.DM(np.asarray(h.beta, float) * np.ones(self.n)))
+        self._bushing = None
+        if design.bushing_feedforward:
+            bf = r.bushing_friction
+            self._bushing = [{k: float(np.asarray(getattr(bf, k), float)[c]) for k in
+                              ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")}
+                             for c in (0, 1)]
         self.n_inner = int(sum(c.order for c in design.inner))
         #: controller state: inner-controller states, last measured angles, started flag
         self.nz = self.n_inner + self.n + 1
@@ -135,6 +146,21 @@ class CascadeController:
             ff -= harmonic_drive_torque(omega, **self._harmonic)
         return ff
 
+    def bushing_feedforward_expr(self, q_d, qdot_d, F1, F2):
+        """Force-reference feed-forward of the sliding-cable friction [N], eq. (5.13),
+        CasADi: per joint F_a1(F_1, q_d, v_d) - F_a2(F_2, q_d, -v_d) (passive reading,
+        :func:`~cdhr_design.models.friction.passive_bushing_force`), v_d = J_l(q_d) qdot_d
+        [m/s]; zero without ``design.bushing_feedforward``."""
+        if self._bushing is None:
+            return ca.SX.zeros(self.n)
+        v_d = self.jl(q_d) @ qdot_d
+        w = np.broadcast_to(np.asarray(self.design.bushing_band, float), (self.n,))
+        c1, c2 = self._bushing
+        return ca.vertcat(*[
+            passive_bushing_force(F1[i], q_d[i], v_d[i], smoothing=float(w[i]), **c1)
+            - passive_bushing_force(F2[i], q_d[i], -v_d[i], smoothing=float(w[i]), **c2)
+            for i in range(self.n)])
+
     def _build(self) -> ca.Function:
         n = self.n
         z = ca.SX.sym("z", self.nz)
@@ -146,7 +172,8 @@ class CascadeController:
         xi, q_prev, started = z[:self.n_inner], z[self.n_inner:self.n_inner + n], z[-1]
         q_m, qd_m = self.sensors.joint_expr(q, qdot, q_prev, started)
         F1_m, F2_m = self.sensors.force_expr(F1, F2, w[:n], w[n:])
-        dF_ref = self.force_reference_expr(q_m, qd_m, q_d) + dF_ff
+        dF_bush = self.bushing_feedforward_expr(q_d, qdot_d, F1_m, F2_m)
+        dF_ref = self.force_reference_expr(q_m, qd_m, q_d) + dF_ff + dF_bush
         e = dF_ref - (F1_m - F2_m)
         u, xi_next, k0 = [], [], 0
         for i, c in enumerate(self.design.inner):

@@ -147,7 +147,8 @@ def law_key(design: CascadeDesign) -> str:
         h.update(np.ascontiguousarray(m, float).tobytes())
     h.update(repr((design.outer_reading, design.gravity_compensation,
                    design.friction_feedforward, design.velocity_feedforward, design.rate,
-                   design.robot.name)).encode())
+                   design.robot.name, design.bushing_feedforward,
+                   design.bushing_band)).encode())
     for j, (theta, torque) in sorted(design.pulleys.items()):
         h.update(f"{j}".encode() + np.asarray(theta, float).tobytes() +
                  np.asarray(torque, float).tobytes())

@@ -90,6 +90,11 @@ class CascadeDesign:
     friction_feedforward : add the screw-nut friction eq. (2.22) (or the harmonic-drive
         friction eq. (5.1) of a chapter 5 robot) at the reference speed
     velocity_feedforward : add c_m omega for the actuator speed following the joints
+    bushing_feedforward : add the sliding-cable friction of eq. (5.13) (the robot's
+        ``[bushing_friction]``, passive reading) of each cable at the reference angle and
+        sliding velocity J_l(q_d) qdot_d to the force reference (section 6.2)
+    bushing_band : tanh width [m/s] of the reference sliding direction in that term, one
+        for every cable pair or one per joint (a tuple)
     pulleys : optional joint number -> (theta [rad], torque [N m]) table of the verified
         net torque of a gravity-compensating pulley pair on that joint (in the model as a
         passive component, and subtracted from the outer loop's gravity term)
@@ -103,6 +108,8 @@ class CascadeDesign:
     gravity_compensation: bool = True
     friction_feedforward: bool = True
     velocity_feedforward: bool = True
+    bushing_feedforward: bool = False
+    bushing_band: float | tuple[float, ...] = 5e-4
     pulleys: dict = field(default_factory=dict)
     rate: float = 200.0
     outer_reading: str = "cable"
@@ -112,6 +119,16 @@ class CascadeDesign:
         if self.outer_reading not in READINGS:
             raise ValidationError(f"outer_reading must be 'cable' or 'joint', got "
                                   f"{self.outer_reading!r}")
+        if self.bushing_feedforward and self.robot.bushing_friction is None:
+            raise ValidationError(f"design for {self.robot.name}: the sliding-cable "
+                                  "feed-forward of eq. (5.13) needs the robot's "
+                                  "[bushing_friction] section")
+        band = np.atleast_1d(np.asarray(self.bushing_band, float))
+        if band.ndim != 1 or band.size not in (1, n) or not np.all(band > 0):
+            raise ValidationError(f"bushing_band: expected a width > 0 m/s or {n} of them, "
+                                  f"got {self.bushing_band!r}")
+        object.__setattr__(self, "bushing_band", float(band[0]) if band.size == 1
+                           else tuple(float(b) for b in band))
         joints = [c.joint for c in self.inner]
         expected = joint_numbers(self.robot)
         if sorted(joints) != expected:

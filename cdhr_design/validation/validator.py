@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..models import robots
+from ..models.friction import BUSHING_SMOOTHING_M_S
 from ..params import Robot
 from ..params.schema import fingerprint
 from ..results import Check, Result, Status
@@ -233,11 +234,13 @@ _MATERIAL = ("cable_material.K1", "cable_material.c2", "cable_material.K3",
 
 
 def plant_model(plant: Robot, *, voltage_limit: bool, cable_damping_time: float,
-                pulleys: dict | None, symbolic: bool = True):
+                pulleys: dict | None, symbolic: bool = True, bushing: bool = False):
     """The validator's model of ``plant`` (torque-mode drivers, Karnopp screw-nut
     friction, four-element cables with the dashpot -- and the material's Bouc-Wen element
     or Flory part when it has them, :func:`~cdhr_design.models.robots.cable_model_of` --,
-    pulleys) and the values of its symbolic parameters.
+    pulleys, with ``bushing`` the sliding-cable friction of eq. (5.13) in its passive
+    reading with the set's ``[bushing_friction]``, direction switch of tanh width
+    :data:`BUSHING_SMOOTHING_M_S`) and the values of its symbolic parameters.
 
     With ``symbolic`` (and a finite four-element material) the cable material K1, c2,
     K3, c3 and the damping time tau_d are left symbolic and the model is shared by every
@@ -248,11 +251,17 @@ def plant_model(plant: Robot, *, voltage_limit: bool, cable_damping_time: float,
     kw = dict(actuator="torque_mode", friction_law="karnopp", voltage_limit=voltage_limit,
               cable_damping_time=cable_damping_time, pulleys=pulleys,
               cable=robots.cable_model_of(plant))
+    if bushing:
+        if plant.bushing_friction is None:
+            raise ValidationError(f"plant {plant.name}: the sliding-cable friction of eq. "
+                                  "(5.13) needs a [bushing_friction] section")
+        kw.update(bushing=True, bushing_law="passive", bushing_smoothing=BUSHING_SMOOTHING_M_S)
     mat = plant.cable_material
     values = np.array([mat.K1, mat.c2, mat.K3, mat.c3, cable_damping_time], dtype=float)
     if not (symbolic and np.all(np.isfinite(values))):
         return robots.build(plant, **kw), None
-    key = fingerprint(plant, skip=_MATERIAL) + repr((voltage_limit, kw["cable"])).encode()
+    key = fingerprint(plant, skip=_MATERIAL) + repr((voltage_limit, kw["cable"],
+                                                     bushing)).encode()
     for j, (theta, torque) in sorted((pulleys or {}).items()):
         key += f"|pulley{j}".encode() + np.asarray(theta, float).tobytes() + \
             np.asarray(torque, float).tobytes()
@@ -285,7 +294,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
              cable_damping_time: float | None = None, plant: Robot | None = None,
              engine: str = "rodas3", substeps: int = 3,
              rtol: float = 1e-7, atol: float = 1e-9, compile_c: bool = False,
-             progress=None) -> ValidationReport:
+             bushing: bool = False, progress=None) -> ValidationReport:
     """Simulate ``design`` following ``trajectory`` on the nonlinear model and check it.
 
     Parameters
@@ -308,6 +317,9 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
     rtol, atol : CVODES tolerances
     compile_c : JIT-compile the run (rodas3: ~4 s once per process and plant structure,
         then ~10x faster runs -- for sweeps; cvodes: the integrator)
+    bushing : simulate the sliding-cable friction of eq. (5.13) on the plant (its
+        ``[bushing_friction]``, passive reading, :func:`plant_model`); the controller
+        compensates it only with ``design.bushing_feedforward``
     progress : optional callable with the fraction simulated
 
     Raises
@@ -339,7 +351,7 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
     system, pvals = plant_model(plant, voltage_limit=hw.voltage_limit,
                                 cable_damping_time=cable_damping_time,
                                 pulleys=design.pulley_tables() or None,
-                                symbolic=engine == "rodas3")
+                                symbolic=engine == "rodas3", bushing=bushing)
     x0, tau0 = rest_state(system, plant, trajectory.q_ref(0.0))
     ctrl = _controller(design, hw)
     ctrl.hold(tau0 / ctrl.scale)
@@ -436,8 +448,11 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
              f"cable damping tau_d = {cable_damping_time:.3g} s "
              f"({plant.cable_material.damping_note()})",
              f"feed-forward: friction {design.friction_feedforward}, velocity "
-             f"{design.velocity_feedforward}; gravity compensation "
+             f"{design.velocity_feedforward}, sliding cables eq. (5.13) "
+             f"{design.bushing_feedforward}; gravity compensation "
              f"{design.gravity_compensation}; pulleys on {sorted(design.pulleys) or 'none'}",
+             "plant: " + ("with the sliding-cable friction of eq. (5.13) (passive reading)"
+                          if bushing else "no sliding-cable friction"),
              f"engine: {engine}" + (f" ({substeps} steps per period)" if engine == "rodas3"
                                     else f" (rtol {rtol:g})")) + ((refined,) if refined else ())
     for c in design.inner:
@@ -457,7 +472,8 @@ def validate(design: CascadeDesign, trajectory: JointTrajectory | PathTrajectory
 
 def validation_sample(plant: Robot, *, design: CascadeDesign, trajectory: JointTrajectory,
                       hardware: HardwareModel | None = None,
-                      compile_c: bool = False) -> ValidationReport:
+                      compile_c: bool = False, bushing: bool = False) -> ValidationReport:
     """:func:`validate` of ``design`` on a sampled ``plant`` (a top-level function, so that
     ``functools.partial`` of it can be sent to process pools and Dask workers)."""
-    return validate(design, trajectory, hardware=hardware, plant=plant, compile_c=compile_c)
+    return validate(design, trajectory, hardware=hardware, plant=plant, compile_c=compile_c,
+                    bushing=bushing)

@@ -156,3 +156,12 @@ def test_synth_hinf_refuses_the_inner_loop_flags(tmp_path, capsys):
     _mixed_sensitivity_npz(tmp_path / "p.npz")
     assert main(["synth", "hinf", str(tmp_path / "p.npz"), "--joint", "5"]) == 2
     assert "--joint" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag", ["--sliding-friction", "--bushing-feedforward"])
+def test_sliding_friction_flags_need_the_bushing_section(flag, capsys):
+    """A robot without [bushing_friction] refuses the eq. (5.13) flags in one line, before
+    anything is synthesised or written."""
+    assert main(["validate", "--robot", "two_link_rig", flag]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flag in err[0] and "[bushing_friction]" in err[0]

@@ -35,6 +35,9 @@ def _variants(name):
                                                 bushing=robot.bushing_friction is not None))
                     except ValueError:
                         pass
+    if robot.bushing_friction is not None:   # eq. (5.13)'s passive reading (section 6.2)
+        out.append(robots.build(robot, actuator="torque_mode", bushing=True,
+                                bushing_law="passive", bushing_smoothing=1e-4))
     return out
 
 

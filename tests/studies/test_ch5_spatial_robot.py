@@ -189,11 +189,33 @@ def test_pulley_residual_is_gravity_minus_pulley_torque(study):
         assert p.rms < p.rms_without
 
 
+def test_sliding_cable_feedforward_removes_most_of_the_friction_error(study):
+    """On the plant with the ASSUMED bushing friction of eq. (5.13) the arm design tracks
+    worse than on the frictionless plant, and the 5.13 feed-forward removes at least 40 %
+    of the RMS tracking error the friction adds (measured 55-60 % on the fast move); the
+    ratio and share are the runs' errors recomputed from the validator's signals."""
+    _, s, _ = study
+    b = s.bushing
+    assert b is not None and all(r.completed for r in (b.frictionless, b.without, b.with_ff))
+
+    def rms(run):
+        rep = run.report
+        return float(np.sqrt(np.mean((rep.q_ref - rep.q) ** 2)))
+
+    free, without, with_ff = rms(b.frictionless), rms(b.without), rms(b.with_ff)
+    assert free < with_ff < without
+    assert b.ratio == pytest.approx(without / with_ff, rel=1e-12)
+    assert (without - with_ff) / (without - free) >= 0.4
+    assert b.friction_share_removed == pytest.approx((without - with_ff) / (without - free),
+                                                     rel=1e-9)
+    assert "feed-forward" in s.table()
+
+
 def test_study_prints_and_writes(study, capsys):
     """The study wrote its JSON and figures and the checks' verdict is the study's."""
     _, s, out = study
     for name in ("ch5_spatial_robot.json", "ch5_spatial_runs.png", "ch5_spatial_gravity.png",
-                 "ch5_spatial_pulley_J1.png"):
+                 "ch5_spatial_pulley_J1.png", "ch5_spatial_bushing_feedforward.png"):
         assert (out / name).stat().st_size > 0, name
     assert s.passed == all(c.passed for c in s.checks)
     assert "rest pose" in s.table()
