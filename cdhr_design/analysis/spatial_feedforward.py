@@ -30,14 +30,12 @@ import numpy as np
 from ..errors import InputError
 from ..params import Robot
 from ..results import Check, Result, Status
+from ..validation.cascade import BAND_FRACTION, sliding_band
 from .gear_joint import COEFFS, PUBLISHED
 
 __all__ = ["BAND_FRACTION", "BushingFeedforwardStudy", "FeedforwardRun",
            "bushing_feedforward_study", "perturbed_bushing", "sliding_band"]
 
-#: tanh width of the feed-forward's sliding direction as a fraction of each cable pair's
-#: peak reference sliding speed [-] (the bench's rule: 5e-4 m/s at 3.3 mm/s; ASSUMED)
-BAND_FRACTION = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,20 +212,6 @@ def perturbed_bushing(robot: Robot, *, draw: np.ndarray | None = None,
         if not c.startswith("c"):
             values[c] *= scale
     return replace(robot, bushing_friction=replace(bf, **values))
-
-
-def sliding_band(robot: Robot, trajectory, fraction: float = BAND_FRACTION,
-                 points: int = 400) -> tuple[float, ...]:
-    """Per cable pair ``fraction`` of the peak reference sliding speed |J_l(q_d) qdot_d|
-    (eq. (5.8)) over ``trajectory`` [m/s], sampled at ``points`` instants."""
-    from ..models.routing import jacobian_for
-
-    jl = jacobian_for(robot)
-    n = robot.n_joints
-    ref = trajectory.samples(np.linspace(0.0, trajectory.duration, points))
-    v = np.array([np.asarray(jl(r[:n]), float) @ r[n:2 * n] for r in ref])
-    peak = np.max(np.abs(v), axis=0)
-    return tuple(float(fraction * max(p, 1e-9)) for p in peak)
 
 
 def bushing_feedforward_study(design, trajectory, *, samples: int = 2,

@@ -41,6 +41,10 @@ def run_setup(args, default_trajectory: str | None = None):
             raise ParameterError(f"{flag}: robot {robot.name} has no [bushing_friction] "
                                  "section (eq. (5.13), Table 5.3)")
     design = design_from_args(args)
+    if args.bushing_feedforward:   # the direction's width from this move's sliding speeds
+        from ..validation.cascade import sliding_band
+
+        design = design.with_(bushing_band=sliding_band(robot, traj))
     hw = HardwareModel.ideal() if args.ideal_hardware else HardwareModel(seed=args.seed)
     return robot, traj, design, hw
 

@@ -43,6 +43,23 @@ from ..synthesis.outer import pd_gravity_force
 from .design import CascadeDesign, ValidationError, joint_numbers
 from .hardware import HardwareModel, Sensors
 
+#: tanh width of the 5.13 feed-forward's sliding direction as a fraction of each cable
+#: pair's peak reference sliding speed [-] (the bench's rule: 5e-4 m/s at 3.3 mm/s; ASSUMED)
+BAND_FRACTION = 0.15
+
+
+def sliding_band(robot, trajectory, fraction: float = BAND_FRACTION,
+                 points: int = 400) -> tuple[float, ...]:
+    """Per cable pair ``fraction`` of the peak reference sliding speed |J_l(q_d) qdot_d|
+    (eq. (5.8)) over ``trajectory`` [m/s], sampled at ``points`` instants: the widths
+    ``CascadeDesign.bushing_band`` of the 5.13 feed-forward for that move."""
+    jl = jacobian_for(robot)
+    n = robot.n_joints
+    ref = trajectory.samples(np.linspace(0.0, trajectory.duration, points))
+    v = np.array([np.asarray(jl(r[:n]), float) @ r[n:2 * n] for r in ref])
+    peak = np.max(np.abs(v), axis=0)
+    return tuple(float(fraction * max(p, 1e-9)) for p in peak)
+
 
 def _table(x, theta: np.ndarray, value: np.ndarray):
     """np.interp(x, theta, value) as a CasADi expression: linear between the points,

@@ -115,3 +115,18 @@ def test_bad_input_names_the_missing_section():
                     bushing=True)
     with pytest.raises(ValidationError, match="bushing_band"):
         _static_design(load_robot("spatial5_concept"), bushing_band=-1e-4)
+
+
+def test_sliding_band_is_a_fraction_of_the_peak_sliding_speed():
+    """sliding_band: 15 % of each cable pair's peak |J_l(q_d) qdot_d| over the move, with
+    J_l of eq. (5.8) written out here, on a dense time grid (0.5 %)."""
+    from cdhr_design.validation.cascade import sliding_band
+    from cdhr_design.validation.trajectory import JointTrajectory
+
+    robot = load_robot("spatial5_concept")
+    traj = JointTrajectory(np.full(5, -0.2), np.full(5, 0.3), 0.02, 0.01)
+    r = np.tril(np.asarray(robot.routing.coupling, float))
+    ref = traj.samples(np.linspace(0.0, traj.duration, 5000))
+    v = np.array([(r * np.cos(x[:5])[None, :]) @ x[5:10] for x in ref])
+    np.testing.assert_allclose(sliding_band(robot, traj), 0.15 * np.abs(v).max(axis=0),
+                               rtol=5e-3)
