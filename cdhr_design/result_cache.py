@@ -15,7 +15,10 @@ synthesis, validation and planning.  A result is stored under the SHA-256 of
 Values are pickled into ``<cache>/results/<name>-<key>.pkl`` (the cache directory of
 :mod:`cdhr_design.compile_cache`), written to a temporary file and renamed, so a crash
 never leaves a partial entry; an entry that cannot be read is recomputed and replaced.
-The newest :data:`KEEP` entries of each computation are kept.  ``CDHR_RESULT_CACHE=0``
+The newest :data:`KEEP` entries of each computation are kept.  Files drawn from a
+result (the report's figures) can be kept beside it under the result's key
+(:func:`store_files`, ``<cache>/files/<name>-<key>/``) and reused when the result itself
+came from the cache.  ``CDHR_RESULT_CACHE=0``
 turns the cache off; ``cdhr cache clear`` empties it with the compiled libraries.  Only
 the user's own cache directory is read (the same trust as the compiled libraries loaded
 from it).
@@ -40,7 +43,7 @@ import casadi as ca
 from .compile_cache import cache_dir
 
 __all__ = ["ResultCacheInfo", "cached", "clear_results", "enabled", "result_cache_info",
-           "result_key", "source_fingerprint"]
+           "result_key", "source_fingerprint", "store_files", "stored_files"]
 
 _DIR = "results"
 _SUFFIX = ".pkl"
@@ -193,6 +196,52 @@ def _dumps(obj) -> bytes:
     return buf.getvalue()
 
 
+_FILES = "files"
+_MANIFEST = "manifest.txt"
+
+
+def _files_path(name: str, key: str) -> Path:
+    safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+    return cache_dir() / _FILES / f"{safe}-{key}"
+
+
+def stored_files(name: str, key: str) -> list[Path] | None:
+    """The files stored by :func:`store_files` under ``name`` and ``key`` (a result's key:
+    files drawn from that result, such as its figures), or None when there are none."""
+    entry = _files_path(name, key)
+    try:
+        names = (entry / _MANIFEST).read_text().split("\n")
+    except OSError:
+        return None
+    files = [entry / n for n in names if n]
+    return files if all(f.is_file() for f in files) else None
+
+
+def store_files(name: str, key: str, files: list[Path]) -> None:
+    """Keep copies of ``files`` under ``name`` and ``key`` (complete or not at all: copied
+    into a temporary directory that is renamed; the newest :data:`KEEP` entries of each
+    name are kept). A read-only or full cache is silently skipped."""
+    import shutil
+
+    entry = _files_path(name, key)
+    try:
+        entry.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".part-", dir=entry.parent))
+        for f in files:
+            shutil.copyfile(f, tmp / f.name)
+        (tmp / _MANIFEST).write_text("\n".join(f.name for f in files))
+        if entry.exists():
+            shutil.rmtree(entry, ignore_errors=True)
+        os.replace(tmp, entry)
+        stem = entry.name.rsplit("-", 1)[0]
+        entries = sorted(entry.parent.glob(f"{stem}-*"), key=lambda p: p.stat().st_mtime,
+                         reverse=True)
+        for old in entries[KEEP:]:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError:
+        pass
+
+
 def result_cache_info() -> ResultCacheInfo:
     """The result cache's directory, entries and total size."""
     path = cache_dir() / _DIR
@@ -202,8 +251,11 @@ def result_cache_info() -> ResultCacheInfo:
 
 def clear_results() -> ResultCacheInfo:
     """Delete the stored results (and partial writes); return what was there."""
+    import shutil
+
     info = result_cache_info()
     if info.path.is_dir():
         for p in [*info.path.glob(f"*{_SUFFIX}"), *info.path.glob(".part-*")]:
             p.unlink(missing_ok=True)
+    shutil.rmtree(cache_dir() / _FILES, ignore_errors=True)
     return info

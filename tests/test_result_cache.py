@@ -109,3 +109,60 @@ def test_state_space_systems_round_trip(cache):
         np.testing.assert_allclose(control.frequency_response(again[k], w).complex,
                                    control.frequency_response(first[k], w).complex,
                                    rtol=1e-14)
+
+
+def test_files_are_kept_whole_and_only_the_newest(cache, tmp_path):
+    """store_files / stored_files: the same bytes back under the same name and key,
+    nothing for another key or a damaged entry, the newest KEEP per name, cleared with the
+    results."""
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "a.png").write_bytes(b"\x89PNG a")
+    (src / "b.html").write_text("<b>")
+    rc.store_files("figures.demo.0", "k1", [src / "a.png", src / "b.html"])
+    got = rc.stored_files("figures.demo.0", "k1")
+    assert [p.name for p in got] == ["a.png", "b.html"]
+    assert got[0].read_bytes() == b"\x89PNG a" and got[1].read_text() == "<b>"
+    assert rc.stored_files("figures.demo.0", "k2") is None
+    got[1].unlink()                                   # a damaged entry is not used
+    assert rc.stored_files("figures.demo.0", "k1") is None
+    for k in range(rc.KEEP + 2):
+        rc.store_files("figures.demo.1", f"n{k}", [src / "a.png"])
+    kept = sorted((cache.parent / "files").glob("figures_demo_1-*"))
+    assert len(kept) == rc.KEEP and rc.stored_files("figures.demo.1", f"n{rc.KEEP + 1}")
+    rc.clear_results()
+    assert rc.stored_files("figures.demo.1", f"n{rc.KEEP + 1}") is None
+
+
+def test_report_figures_are_reused_only_from_cached_results(cache, tmp_path, monkeypatch):
+    """The report's figure jobs through the figure cache: drawn and kept when the section
+    has a key, copied (not drawn) the next time when its result came from the cache,
+    drawn again when it did not, never kept without a key."""
+    from types import SimpleNamespace
+
+    from cdhr_design.report import html
+
+    calls = []
+
+    def jobs(data, d):
+        def draw(name):
+            calls.append(name)
+            (d / f"{name}.png").write_bytes(name.encode() * 3)
+        return [(1, "validation", lambda: draw("v0")), (1, "validation", lambda: draw("v1")),
+                (1, "build", lambda: draw("b0"))]
+
+    monkeypatch.setattr(html, "_figure_jobs", jobs)
+
+    def run(cached, out):
+        out.mkdir()
+        data = SimpleNamespace(keys={"validation": "abc"}, cached=cached)
+        html._draw_all(html._kept(data, out))
+        return {p.name: p.read_bytes() for p in out.iterdir()}
+
+    first = run((), tmp_path / "r1")
+    assert calls == ["v0", "v1", "b0"]
+    second = run(("validation",), tmp_path / "r2")
+    assert calls[3:] == ["b0"] and second == first      # the validation figures copied
+    run((), tmp_path / "r3")
+    assert calls[4:] == ["v0", "v1", "b0"]               # not from the cache: drawn again
+    assert not any(p.name.startswith(".figure") for p in (tmp_path / "r3").iterdir())

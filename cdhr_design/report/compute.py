@@ -7,7 +7,7 @@ Everything here returns data; :mod:`cdhr_design.report.html` writes the files an
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -79,6 +79,8 @@ class ReportData:
     gripper: object | None = None
     spatial: object | None = None
     cached: tuple[str, ...] = ()
+    #: section -> its result-cache key, when the cache was used (figures are kept by it)
+    keys: dict = field(default_factory=dict)
 
 
 def default_rest_guess(robot: Robot) -> np.ndarray:
@@ -280,7 +282,7 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                       cable_damping=results["cable_damping"],
                       inner_loops=inner, validation=val, trajectory=traj, fast=fast,
                       gripper=results["gripper"], spatial=results.get("spatial"),
-                      cached=tuple(hits))
+                      cached=tuple(hits), keys=dict(keys) if use else {})
 
 
 def _rest_and_modes(full: System, robot: Robot):

@@ -127,7 +127,7 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = new_directory(out.parent, ".report-")       # 0o777 & ~umask, not mkdtemp's 0700
     try:
-        _draw(_figure_jobs(data, tmp))
+        _draw(_kept(data, tmp))
         (tmp / "summary.json").write_text(json.dumps(summary(data), indent=2))
         (tmp / "index.html").write_text(_html(data))
         (tmp / MARKER).write_text("written by cdhr report; this directory is replaced by "
@@ -142,57 +142,103 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
     return out / "index.html"
 
 
-def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
-    """The report's figures as (relative cost, function drawing it into ``tmp``)."""
-    jobs = [(1, lambda: plot_step_response(data.step, tmp / "step_response.png")),
-            (1, lambda: plot_modes(data.modes, tmp / "modes.png")),
-            (1, lambda: plot_energy_audit(data.step.audit, tmp / "energy_audit.png"))]
+def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, str, object]]:
+    """The report's figures as (relative cost, the section whose result they draw,
+    function drawing them into ``tmp``)."""
+    jobs = [(1, "step_simulation",
+             lambda: plot_step_response(data.step, tmp / "step_response.png")),
+            (1, "rest_pose_and_modes", lambda: plot_modes(data.modes, tmp / "modes.png")),
+            (1, "step_simulation",
+             lambda: plot_energy_audit(data.step.audit, tmp / "energy_audit.png"))]
     for run in data.identification:
-        jobs.append((1, lambda run=run: run.fit.plot(tmp / f"identification_{run.fit.kind}.png")))
+        jobs.append((1, "identification",
+                     lambda run=run: run.fit.plot(tmp / f"identification_{run.fit.kind}.png")))
     if data.pulleys:
         from ..plotting.pulley import plot_constraints, plot_profiles, plot_torque
 
         for k, (_title, rep) in enumerate(data.pulleys):
             for name, fn in (("profiles", plot_profiles), ("torque", plot_torque),
                              ("constraints", plot_constraints)):
-                jobs.append((1.5, lambda rep=rep, fn=fn, f=f"pulley_{k}_{name}.png":
+                jobs.append((1.5, "pulleys", lambda rep=rep, fn=fn, f=f"pulley_{k}_{name}.png":
                              fn(rep, tmp / f)))
     if data.inner_loops:
         from ..plotting.synthesis import plot_inner_loop
 
         for d in data.inner_loops:
-            jobs.append((2, lambda d=d: plot_inner_loop(d, tmp)))
+            jobs.append((2, "inner_loops", lambda d=d: plot_inner_loop(d, tmp)))
     if data.validation:
         v = data.validation
-        jobs += [(5, lambda: v["nominal"].plot(tmp / "validation_rig.png")),
-                 (5, lambda: v["with_pulley"].plot(tmp / "validation_rig_pulley.png")),
-                 (18, lambda: v["closed_loop_robustness"].plot(
+        jobs += [(5, "validation", lambda: v["nominal"].plot(tmp / "validation_rig.png")),
+                 (5, "validation",
+                  lambda: v["with_pulley"].plot(tmp / "validation_rig_pulley.png")),
+                 (18, "validation", lambda: v["closed_loop_robustness"].plot(
                      tmp / "robustness_closed_loop.png"))]
         if v.get("six_joint") is not None:
-            jobs.append((5, lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
+            jobs.append((5, "validation",
+                         lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
         if v.get("arm_nominal") is not None:
-            jobs.append((5, lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
+            jobs.append((5, "validation",
+                         lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
     if data.gripper is not None:
-        jobs.append((2, lambda: data.gripper.plot(tmp / "gripper.png")))
-    jobs += spatial_figure_jobs(data.spatial, tmp)
+        jobs.append((2, "gripper", lambda: data.gripper.plot(tmp / "gripper.png")))
+    jobs += [(cost, "spatial", fn) for cost, fn in spatial_figure_jobs(data.spatial, tmp)]
     if data.trajectory:
         t = data.trajectory
         for kind in ("scenario", "strip"):
-            jobs.append((3, lambda kind=kind: t["plan"].plot(kind, tmp / f"plan_{kind}.png")))
-        jobs.append((3, lambda: t["comparison"].plot(path=tmp / "elasticity.png")))
+            jobs.append((3, "trajectory",
+                         lambda kind=kind: t["plan"].plot(kind, tmp / f"plan_{kind}.png")))
+        jobs.append((3, "trajectory",
+                     lambda: t["comparison"].plot(path=tmp / "elasticity.png")))
         closed = t.get("closed_loop")
         if closed is not None and closed.gain_margin is not None:
-            jobs.append((1, lambda: closed.gain_margin.plot(
+            jobs.append((1, "trajectory", lambda: closed.gain_margin.plot(
                 tmp / "closed_loop_gain_margin.png",
                 title="per-joint design (chapter 3) linearised along the plan")))
         arm_closed = t.get("closed_loop_arm")
         if arm_closed is not None and arm_closed.gain_margin is not None:
-            jobs.append((1, lambda: arm_closed.gain_margin.plot(
+            jobs.append((1, "trajectory", lambda: arm_closed.gain_margin.plot(
                 tmp / "closed_loop_arm_gain_margin.png",
                 title="arm design linearised along the plan")))
         if t.get("arm") is not None:
-            jobs.append((2, lambda: t["arm"].plot(tmp / "arm_design.png")))
+            jobs.append((2, "trajectory", lambda: t["arm"].plot(tmp / "arm_design.png")))
     return jobs
+
+
+def _kept(data: ReportData, tmp: Path) -> list[tuple[float, object]]:
+    """The figure jobs through the figure cache (:func:`~cdhr_design.result_cache.
+    store_files`): a figure of a section whose result came from the result cache is copied
+    from the files kept under that result's key when they are there; every figure drawn
+    from a result with a key is drawn into its own directory and kept.  Job k of a section
+    is named by k (the job list follows from the results alone)."""
+    from ..result_cache import store_files, stored_files
+
+    jobs = _figure_jobs(data, tmp)
+    count: dict[str, int] = {}
+    out = []
+    for i, (cost, sec, fn) in enumerate(jobs):
+        k = count[sec] = count.get(sec, -1) + 1
+        key = data.keys.get(sec)
+        if key is None:
+            out.append((cost, fn))
+            continue
+
+        def job(i=i, name=f"figures.{sec}.{k}", key=key, hit=sec in data.cached):
+            have = stored_files(name, key) if hit else None
+            if have is not None:
+                for f in have:
+                    shutil.copyfile(f, tmp / f.name)
+                return
+            own = tmp / f".figure-{i}"
+            own.mkdir()
+            _figure_jobs(data, own)[i][2]()
+            made = sorted(own.iterdir())
+            store_files(name, key, made)
+            for f in made:
+                f.replace(tmp / f.name)
+            own.rmdir()
+
+        out.append((0.05 if sec in data.cached else cost, job))
+    return out
 
 
 def _draw_all(jobs) -> None:
@@ -211,7 +257,8 @@ def _draw(jobs: list[tuple[float, object]]) -> None:
 
     from ..cores import available_cores
 
-    if available_cores() < 2 or "fork" not in mp.get_all_start_methods() or len(jobs) < 4:
+    if available_cores() < 2 or "fork" not in mp.get_all_start_methods() or \
+            sum(c for c, _ in jobs) < 8:
         _draw_all(jobs)
         return
     mine, theirs, load = [], [], [0.0, 0.0]
