@@ -25,6 +25,16 @@ def _finish(fig, path):
     return fig
 
 
+def _error_panel(ax, rep, title: str) -> None:
+    """q_ref - q [mrad] of every joint of a validator report against time [s]."""
+    if rep.t.size:
+        for k, nm in enumerate(rep.joint_names):
+            ax.plot(rep.t, 1e3 * (rep.q_ref[:, k] - rep.q[:, k]), lw=0.8, label=nm)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+
+
 def plot_spatial_runs(study, path=None):
     """Joint position error [mrad] of every joint, one panel per cascade run of a
     :class:`~cdhr_design.analysis.spatial.SpatialStudy`; returns the Figure."""
@@ -34,13 +44,7 @@ def plot_spatial_runs(study, path=None):
     fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.6), squeeze=False,
                              sharey=True)
     for ax, r in zip(axes[0], runs, strict=True):
-        rep = r.report
-        if rep.t.size:
-            for k, nm in enumerate(rep.joint_names):
-                ax.plot(rep.t, 1e3 * (rep.q_ref[:, k] - rep.q[:, k]), lw=0.8, label=nm)
-        ax.set_title(f"{r.label}: {'PASSED' if rep.passed else 'FAILED'}", fontsize=9)
-        ax.set_xlabel("time [s]")
-        ax.grid(True, alpha=0.3)
+        _error_panel(ax, r.report, f"{r.label}: {'PASSED' if r.report.passed else 'FAILED'}")
     axes[0, 0].set_ylabel("e_q = q_ref - q [mrad]")
     axes[0, 0].legend(fontsize=7)
     return _finish(fig, path)
@@ -56,13 +60,7 @@ def plot_bushing_feedforward(study, path=None):
     runs = (study.frictionless, study.without, study.with_ff)
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.6), sharey=True)
     for ax, r in zip(axes, runs, strict=True):
-        rep = r.report
-        if rep.t.size:
-            for k, nm in enumerate(rep.joint_names):
-                ax.plot(rep.t, 1e3 * (rep.q_ref[:, k] - rep.q[:, k]), lw=0.8, label=nm)
-        ax.set_title(f"{r.label}: RMS {1e3 * r.tracking_rms_all:.3g} mrad", fontsize=9)
-        ax.set_xlabel("time [s]")
-        ax.grid(True, alpha=0.3)
+        _error_panel(ax, r.report, f"{r.label}: RMS {1e3 * r.tracking_rms_all:.3g} mrad")
     axes[0].set_ylabel("e_q = q_ref - q [mrad]")
     axes[0].legend(fontsize=7)
     return _finish(fig, path)
