@@ -193,7 +193,12 @@ def _closed_loop(scenario, robot, plan, result, timed):
     if result is None:
         return None, summary
     from ..compile_cache import have_compiler
+    from ..validation.design import ValidationError
 
-    closed = timed("closed-loop replay", closed_loop_replay, result, arm.design,
-                   compile_c=have_compiler())
+    try:
+        closed = timed("closed-loop replay", closed_loop_replay, result, arm.design,
+                       compile_c=have_compiler())
+    except ValidationError as exc:           # the section says why; the report goes on
+        summary["replay_error"] = str(exc)
+        closed = None
     return closed, summary

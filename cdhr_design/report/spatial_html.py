@@ -140,6 +140,9 @@ def _ocp_parts(sec) -> list[str]:
         out.append("<p>Whole-arm inner-loop design along the path (future work 6.2): "
                    + ("every requirement met" if a["passed"] else "not met: "
                       + html.escape("; ".join(a["failing"]))) + ".</p>")
+        if a.get("replay_error"):
+            out.append("<p>Closed-loop replay of the optimal plan by that cascade: <b>not "
+                       f"run</b>: {html.escape(a['replay_error'])}.</p>")
     c = sec.closed_loop
     if c is not None:
         out += [f"<p>Closed-loop replay of the optimal plan by that cascade (the planned "

@@ -232,7 +232,9 @@ class CascadeController:
         (A has an eigenvalue 1) that is e = 0 and x = u v / (C v) on the integrator's
         direction v (solved so even when a zero nearly cancels the integrator and C v is
         small, as the whole-arm optimiser can leave it); with a near-integrator, the small
-        error its finite DC gain needs.
+        error its finite DC gain needs; with an integrator a zero cancels (C v ~ 0,
+        1e-12 of |C|), the error the other modes' DC gain needs, x off v (the integrator
+        drifts unseen at the output).
         """
         errors = np.zeros(self.n)
         k0 = 0
@@ -244,15 +246,15 @@ class CascadeController:
             direction = _integrator_direction(c.A)
             if direction is not None:
                 gain = float(c.C[0] @ direction)
-                if abs(gain) <= 1e-12 * max(np.linalg.norm(c.C[0]), 1e-300):
-                    raise ValidationError(
-                        f"inner controller of joint {c.joint} ({c.source}) has no steady "
-                        f"state giving the command {commands[i]:.4g}: its integrator is "
-                        "not seen at the output")
-                self._z0[k0:k0 + o] = commands[i] / gain * direction
-                errors[i] = 0.0
-                k0 += o
-                continue
+                if abs(gain) > 1e-12 * max(np.linalg.norm(c.C[0]), 1e-300):
+                    self._z0[k0:k0 + o] = commands[i] / gain * direction
+                    errors[i] = 0.0
+                    k0 += o
+                    continue
+            # no integrator, or one its zero cancels (not seen at the output: the
+            # whole-arm optimiser can take its residue to ~0): the steady state of the
+            # other modes, x off the integrator's direction (w^T x = 0, w its left
+            # eigenvector); the cancelled integrator then drifts unseen
             m = np.zeros((o + 1, o + 1))
             m[:o, :o] = np.eye(o) - c.A
             m[:o, o] = -c.B[:, 0]
@@ -260,6 +262,13 @@ class CascadeController:
             m[o, o] = c.D[0, 0]
             rhs = np.zeros(o + 1)
             rhs[o] = commands[i]
+            if direction is not None:
+                lam, left = np.linalg.eig(c.A.T)
+                w = np.real(left[:, int(np.argmin(np.abs(lam - 1.0)))])
+                w = w / (w @ direction)
+                m[:o, o] = -(c.B[:, 0] - direction * (w @ c.B[:, 0]))
+                m = np.vstack([m, np.append(w, 0.0)])
+                rhs = np.append(rhs, 0.0)
             sol = np.linalg.lstsq(m, rhs, rcond=None)[0]
             if not np.allclose(m @ sol, rhs, rtol=1e-8, atol=1e-10 * max(1.0, abs(commands[i]))):
                 raise ValidationError(f"inner controller of joint {c.joint} ({c.source}) has "

@@ -333,3 +333,26 @@ def test_hold_with_a_nearly_cancelled_integrator(design):
     assert errors[0] == 0.0
     np.testing.assert_allclose(a @ x + b[:, 0] * errors[0], x, rtol=1e-12)
     assert (c @ x + d[0, 0] * errors[0]).item() == pytest.approx(commands[0], rel=1e-7)
+
+
+def test_hold_with_a_cancelled_integrator(design):
+    """An integrator a zero cancels exactly (not seen at the output, as the whole-arm
+    optimiser left J4 of the spatial arm with c_I ~ 5e-11): the hold is the other modes'
+    steady state, and the controller run from it keeps its output at the command (1e-9)
+    over 2000 samples with that constant error."""
+    from dataclasses import replace
+
+    from scipy.signal import zpk2ss
+
+    from cdhr_design.validation.cascade import CascadeController
+
+    a, b, c, d = zpk2ss([1.0, 0.3], [1.0, 0.5], 2.0)
+    k = InnerController(design.inner[0].joint, a, b, c, d, design.inner[0].dt, "test")
+    ctrl = CascadeController(replace(design, inner=(k,) + tuple(design.inner[1:])))
+    commands = np.array([-0.2059, 0.37])
+    errors = ctrl.hold(commands)
+    assert errors[0] == pytest.approx(commands[0] / 2.8, rel=1e-9)   # K(1) = 2 * 0.7 / 0.5
+    x = ctrl.initial_state[:2]
+    for _ in range(2000):
+        assert (c @ x + d[0, 0] * errors[0]).item() == pytest.approx(commands[0], rel=1e-9)
+        x = a @ x + b[:, 0] * errors[0]
