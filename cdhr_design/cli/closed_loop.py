@@ -268,5 +268,12 @@ def cmd_plan(args) -> int:
     # exit 3 when a requirement is not met: the kinematic plan, its clearances, the
     # closed-loop replay (the open-loop replay's clearances are printed, not judged: the
     # closed loop is what would run)
+    missed = [c for c in (*plan.checks(), *clearance.checks()) if not c.passed]
+    if closed is not None:
+        missed += list(closed.report.failing)
+    if missed:
+        print("plan: not met: " + "; ".join(
+            f"{c.name} {c.achieved:.4g} {c.unit} (required {c.sense} {c.required:.4g})"
+            for c in missed), file=sys.stderr)
     met = plan.passed and clearance.passed and (closed is None or closed.passed)
     return 0 if met else 3

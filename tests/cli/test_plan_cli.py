@@ -36,3 +36,19 @@ def test_plan_unreachable_checkpoint_is_one_line_and_writes_nothing(tmp_path, ca
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(bad) in err and "reach" in err
     assert not out.exists()
+
+
+def test_plan_that_misses_a_checkpoint_exits_3_and_says_what(tmp_path, capsys):
+    """A repulsive sphere 0.11 m above checkpoint D (0.10 m with its safety distance): the
+    plan keeps the activation distance from it and misses D; the command
+    exits 3 and one stderr line names what was not met with its value and requirement."""
+    from importlib import resources
+
+    src = resources.files("cdhr_design.trajectory") / "data" / "manhole_inspection.toml"
+    blocked = tmp_path / "blocked.toml"
+    blocked.write_text(src.read_text() + '\n[[obstacles]]\nname = "blocker"\n'
+                       'kind = "repulsive"\ncentre_m = [2.0, 0.0, 1.06]\nradius_m = 0.08\n'
+                       "safety_m = 0.02\n")
+    assert main(["plan", str(blocked), "--dt", "0.02"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("plan: not met:") and " D" in err[0]
