@@ -50,7 +50,7 @@ from ..identification import Log, identify_bushing, identify_harmonic
 from ..identification import bench as bench_logs
 from ..identification.bushing import preprocess
 from ..identification.result import FitResult
-from ..models.friction import bushing_force, harmonic_drive_torque
+from ..models.friction import BUSHING_COEFFS, bushing_force, harmonic_drive_torque
 from ..models.robots import build, chain_of, state_at
 from ..params import BushingFriction, Robot, load_robot
 from ..results import Check, Result, Status
@@ -67,7 +67,7 @@ SPEED_RAD_S, ACCEL_RAD_S2, DWELL_S = 0.05, 0.05, 5.0
 #: low-pass cut-off of the procedure [Hz] (from 5.2.2)
 CUTOFF_HZ = 1.0
 #: coefficients of eq. (5.13) per cable, Table 5.3's order
-COEFFS = ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")
+COEFFS = BUSHING_COEFFS
 #: Table 5.2 (alpha [N m], beta [s/rad]) and Table 5.3 (cable 1, cable 2), value and
 #: 95 % half-width, SI
 PUBLISHED = {

@@ -38,6 +38,10 @@ __all__ = ["BAND_FRACTION", "BushingFeedforwardStudy", "FeedforwardRun",
 
 
 
+def _rms(e: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean(e ** 2, axis=0))
+
+
 @dataclass(frozen=True, eq=False)
 class FeedforwardRun:
     """One validator run.
@@ -56,26 +60,25 @@ class FeedforwardRun:
         """The simulation reached the end of the move."""
         return self.report.q.size > 0
 
+    def _per_joint(self, reduce, error) -> np.ndarray:
+        if not self.completed:
+            return np.full(len(self.report.joint_names), np.nan)
+        return reduce(error(self.report))
+
     @property
     def tracking_rms(self) -> np.ndarray:
         """RMS of q_d - q per joint over the run [rad] (NaN when it did not complete)."""
-        if not self.completed:
-            return np.full(len(self.report.joint_names), np.nan)
-        return np.sqrt(np.mean((self.report.q_ref - self.report.q) ** 2, axis=0))
+        return self._per_joint(_rms, lambda r: r.q_ref - r.q)
 
     @property
     def tracking_max(self) -> np.ndarray:
-        """max |q_d - q| per joint [rad]."""
-        if not self.completed:
-            return np.full(len(self.report.joint_names), np.nan)
-        return np.max(np.abs(self.report.q_ref - self.report.q), axis=0)
+        """max |q_d - q| per joint [rad] (NaN when it did not complete)."""
+        return self._per_joint(lambda e: np.max(np.abs(e), axis=0), lambda r: r.q_ref - r.q)
 
     @property
     def force_rms(self) -> np.ndarray:
-        """RMS of dF_ref - dF per joint [N]."""
-        if not self.completed:
-            return np.full(len(self.report.joint_names), np.nan)
-        return np.sqrt(np.mean((self.report.dF_ref - self.report.dF) ** 2, axis=0))
+        """RMS of dF_ref - dF per joint [N] (NaN when it did not complete)."""
+        return self._per_joint(_rms, lambda r: r.dF_ref - r.dF)
 
     @property
     def tracking_rms_all(self) -> float:
@@ -171,10 +174,9 @@ class BushingFeedforwardStudy(Result):
                     f"{1e3 * self.frictionless.tracking_rms_all:.3g} mrad): ratio "
                     f"{self.ratio:.3g}, {100 * self.friction_share_removed:.0f} % of the "
                     "error the friction adds removed")
-        for label, a, b in self.sweep:
+        for (label, a, b), ratio in zip(self.sweep, self.sweep_ratios, strict=True):
             rows.append(f"    plant {label}: {1e3 * a.tracking_rms_all:.3g} -> "
-                        f"{1e3 * b.tracking_rms_all:.3g} mrad, ratio "
-                        f"{a.tracking_rms_all / b.tracking_rms_all:.3g}")
+                        f"{1e3 * b.tracking_rms_all:.3g} mrad, ratio {ratio:.3g}")
         return "\n".join(rows)
 
     def to_dict(self) -> dict[str, Any]:
@@ -184,8 +186,9 @@ class BushingFeedforwardStudy(Result):
                 "without": self.without.to_dict(), "with_feedforward": self.with_ff.to_dict(),
                 "ratio": self.ratio, "friction_share_removed": self.friction_share_removed,
                 "sweep": [{"plant": lbl, "without": a.to_dict(), "with_feedforward": b.to_dict(),
-                           "ratio": a.tracking_rms_all / b.tracking_rms_all}
-                          for lbl, a, b in self.sweep],
+                           "ratio": float(ratio)}
+                          for (lbl, a, b), ratio in zip(self.sweep, self.sweep_ratios,
+                                                        strict=True)],
                 "checks": {c.name: c.to_dict() for c in self.checks}}
 
     def plot(self, path=None, **kw):

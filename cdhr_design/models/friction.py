@@ -103,6 +103,9 @@ def passive_bushing_force(F, q, v_s, *, smoothing: float | None = None, **coeffs
 #: fixed-step integrator needs a smooth switch; 3 % of the bench's peak sliding speed)
 BUSHING_SMOOTHING_M_S = 1e-4
 
+#: coefficients of eq. (5.13) per cable, Table 5.3's order
+BUSHING_COEFFS = ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")
+
 #: readings of eq. (5.13) in a bushing element: ``"table"`` (F_a as printed, with Table
 #: 5.3's coefficients it supplies energy) and ``"passive"`` (its magnitude, opposing the
 #: sliding: :func:`passive_bushing_force`)
@@ -204,8 +207,7 @@ def bushing_friction(n: int, *, params, smoothing: float | None = None, law: str
     if law not in BUSHING_LAWS:
         raise InputError(f"bushing law must be one of {BUSHING_LAWS}, got {law!r}")
     force = bushing_force if law == "table" else passive_bushing_force
-    co = {k: np.asarray(getattr(params, k), float) for k in
-          ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")}
+    co = {k: np.asarray(getattr(params, k), float) for k in BUSHING_COEFFS}
     fa1 = ca.vertcat(*[force(F1[i], q[i], vj[i], smoothing=smoothing,
                              **{k: float(v[0]) for k, v in co.items()}) for i in range(n)])
     fa2 = ca.vertcat(*[force(F2[i], q[i], -vj[i], smoothing=smoothing,

@@ -36,7 +36,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..models.friction import harmonic_drive_torque, passive_bushing_force, screw_nut_torque
+from ..models.friction import (
+    BUSHING_COEFFS,
+    harmonic_drive_torque,
+    passive_bushing_force,
+    screw_nut_torque,
+)
 from ..models.robots import chain_of
 from ..models.routing import jacobian_for
 from ..synthesis.outer import pd_gravity_force
@@ -115,9 +120,8 @@ class CascadeController:
         self._bushing = None
         if design.bushing_feedforward:
             bf = r.bushing_friction
-            self._bushing = [{k: float(np.asarray(getattr(bf, k), float)[c]) for k in
-                              ("a1", "a2", "b11", "b12", "b21", "b22", "c1", "c2")}
-                             for c in (0, 1)]
+            self._bushing = [{k: float(np.asarray(getattr(bf, k), float)[c])
+                              for k in BUSHING_COEFFS} for c in (0, 1)]
         self.n_inner = int(sum(c.order for c in design.inner))
         #: controller state: inner-controller states, last measured angles, started flag
         self.nz = self.n_inner + self.n + 1
