@@ -34,7 +34,13 @@ def save_figure(fig, path: str | Path, *, dpi: float = 110) -> Path:
     Path
         The target.
     """
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     path = Path(path)
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        # left by ``fig.tight_layout()``: the layout is done, but any engine makes savefig
+        # draw the whole figure once more before rendering it (a third of the drawing)
+        fig.set_layout_engine(None)
     buf = io.BytesIO()
     fig.savefig(buf, format=path.suffix[1:].lower() or None, dpi=dpi)
     return atomic_write_bytes(path, buf.getvalue())

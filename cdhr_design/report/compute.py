@@ -335,8 +335,8 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
     design (:func:`~cdhr_design.validation.arm.arm_design` on 11 poses of the path and 8
     across its joint limits, over the cable-damping range), each with the closed loop
     linearised along the path.  ``inner`` is unused (kept for the caller's signature).
-    ``fast``: the first 5 s of the plan, N = 10 intervals, no arm design and no
-    closed-loop replay (the six-joint replays are the report's longest computations)."""
+    ``fast``: the first 5 s of the plan, N = 10 intervals (exact Hessian), no arm design
+    and no closed-loop replay (the six-joint replays are the report's longest computations)."""
 
     from ..analysis.elasticity import elasticity_comparison
     from ..trajectory import load_scenario, plan_kinematic
@@ -344,8 +344,11 @@ def trajectory_runs(robot: Robot, design=None, inner=(), fast: bool = False) -> 
 
     sc = load_scenario("manhole_inspection")
     plan = plan_kinematic(sc, robot, dt=0.02)
+    # the 5 s window at N = 10: the Gauss-Newton Hessian does not converge within its
+    # iterations there (measured: 60, then 39 exact from the start), so the exact one
     comparison = elasticity_comparison(sc, plan=plan, intervals=10 if fast else 40,
-                                       window=(0.0, 5.0) if fast else None)
+                                       window=(0.0, 5.0) if fast else None,
+                                       **({"hessian": "exact"} if fast else {}))
     closed = arm = arm_closed = None
     if design is not None and not fast:
         from ..validation.arm import arm_design, design_poses

@@ -167,6 +167,26 @@ def test_closest_point_of_a_segment_matches_dense_sampling(kind):
         assert np.allclose(point[i], a[i] + s[i] * (b[i] - a[i]))
 
 
+@pytest.mark.parametrize("kind", sorted(SOLIDS))
+def test_segments_the_planner_skips_cannot_be_near(kind):
+    """The planner searches only the links whose Lipschitz bound (d_a + d_b - L) / 2 is
+    below the row limit: no skipped segment comes nearer than the limit anywhere on it
+    (20 001 samples)."""
+    from cdhr_design.trajectory.ik.planner import _solid_candidates
+
+    solid = SOLIDS[kind]
+    rng = np.random.default_rng(11)
+    pts = solid.centre + rng.uniform(-0.7, 0.7, (60, 3))
+    t = np.linspace(0.0, 1.0, 20001)
+    for limit in (0.02, 0.1, 0.3):
+        near = set(_solid_candidates(solid, pts, limit).tolist())
+        assert 0 < len(near) < len(pts) - 1, limit     # the case is not trivial
+        for i in range(len(pts) - 1):
+            dense = solid.distance(pts[i] + t[:, None] * (pts[i + 1] - pts[i])).min()
+            if i not in near:
+                assert dense >= limit, (kind, limit, i)
+
+
 # ------------------------------------------------------------------ the built-in scene
 
 

@@ -120,6 +120,40 @@ def _add_candidate(cands: list, clear: float, point: np.ndarray, row: np.ndarray
     cands.append((clear, point, row, link))
 
 
+def _segments_closest(a: np.ndarray, b: np.ndarray, p: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points of the segments ``a_i``-``b_i`` ((m, 3), m) to the point ``p``:
+    (m,) parameters ``s_i`` in [0, 1] and (m, 3) points (the vectorised
+    :func:`~cdhr_design.trajectory.geometry.segment_closest_point`)."""
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(dd > 0.0, np.clip(((p - a) * d).sum(axis=1) / dd, 0.0, 1.0), 0.0)
+    return s, a + s[:, None] * d
+
+
+def _solid_candidates(solid, pts: np.ndarray, limit: float) -> np.ndarray:
+    """Indices of the link segments (between ``pts``) that may come nearer than ``limit``
+    [m] to ``solid``: the signed distance is 1-Lipschitz, so no point of a segment of
+    length L with end distances d_a, d_b is nearer than (d_a + d_b - L) / 2."""
+    d = solid.distance(pts)
+    length = np.linalg.norm(pts[1:] - pts[:-1], axis=1)
+    return np.flatnonzero(0.5 * (d[:-1] + d[1:] - length) < limit)
+
+
+def solid_clearances(scenario: Scenario, points: np.ndarray) -> dict[str, np.ndarray]:
+    """Least clearance [m] of the links per solid (box, opening) at every sample of a plan,
+    from its (samples, points, 3) link points [m] (the grid search of
+    :func:`closest_on_segments` on all segments at once)."""
+    a = points[:, :-1].reshape(-1, 3)
+    b = points[:, 1:].reshape(-1, 3)
+    out = {}
+    for solid in scenario.solids:
+        _s, _c, dist, _n = closest_on_segments(solid, a, b)
+        out[solid.name] = dist.reshape(points.shape[0], -1).min(axis=1) - solid.safety
+    return out
+
+
 def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: IKGains,
                    out_clear: dict[str, float], reach: float,
                    captured: dict[str, set[int]]
@@ -129,7 +163,9 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
     A row is a candidate while its clearance is below ``d_act + reach * margin``;
     ``v_2 = v_o (d_act - d) / margin`` (negative outside ``d_act``: a bound on the
     approach speed). ``captured`` (updated in place) holds, per attractive obstacle, the
-    points that have been deeper inside than its safety distance.
+    points that have been deeper inside than its safety distance.  The clearances of the
+    solids are not set here (:func:`solid_clearances` takes them for a whole plan at
+    once): only the segments that may be candidates are searched.
     """
     rows: list[np.ndarray] = []
     vel: list[float] = []
@@ -137,40 +173,39 @@ def _obstacle_rows(scenario: Scenario, pts: np.ndarray, jac: np.ndarray, gains: 
     margin = gains.activation_margin
     k_o = gains.obstacle_speed / margin
     zone = reach * margin
-    n_links = len(pts) - 1
+    a, b = pts[:-1], pts[1:]
     for ob in scenario.repulsive:
-        best = math.inf
         d_act = ob.safety + margin
+        s_all, c_all = _segments_closest(a, b, ob.centre)
+        diff_all = c_all - ob.centre
+        dist_all = np.linalg.norm(diff_all, axis=1)
+        clear_all = dist_all - ob.radius
+        out_clear[ob.name] = float(np.min(clear_all)) - ob.safety
         cands: list[tuple[float, np.ndarray, np.ndarray, int]] = []  # clear, point, row, link
-        for i in range(n_links):
-            s, c = segment_closest_point(pts[i], pts[i + 1], ob.centre)
-            diff = c - ob.centre
-            dist = float(np.linalg.norm(diff))
-            clear = dist - ob.radius
-            best = min(best, clear - ob.safety)
-            if clear >= d_act + zone or dist <= 1e-9:
-                continue
-            row = (diff / dist) @ ((1.0 - s) * jac[i] + s * jac[i + 1])
-            _add_candidate(cands, clear, c, row, i)
+        for i in np.flatnonzero((clear_all < d_act + zone) & (dist_all > 1e-9)):
+            s, dist = float(s_all[i]), float(dist_all[i])
+            row = (diff_all[i] / dist) @ ((1.0 - s) * jac[i] + s * jac[i + 1])
+            _add_candidate(cands, float(clear_all[i]), c_all[i], row, int(i))
         for clear, _c, row, i in cands:
             rows.append(row)
             vel.append(k_o * (d_act - clear))
             keys.append((ob.name, i))
-        out_clear[ob.name] = best
     for solid in scenario.solids:
         # the same rows for a box or a plate opening: the link point of least clearance
         # (grid search, :func:`closest_on_segments`) and the outward normal there
         d_act = solid.safety + margin
-        s_all, c_all, dist_all, n_all = closest_on_segments(solid, pts[:-1], pts[1:])
-        out_clear[solid.name] = float(np.min(dist_all)) - solid.safety
+        near = _solid_candidates(solid, pts, d_act + zone)
+        if near.size == 0:
+            continue
+        s_all, c_all, dist_all, n_all = closest_on_segments(solid, a[near], b[near])
         cands = []
-        for i in range(n_links):
-            clear = float(dist_all[i])
+        for j, i in enumerate(near):
+            clear = float(dist_all[j])
             if clear >= d_act + zone:
                 continue
-            s, c = float(s_all[i]), c_all[i]
-            row = n_all[i] @ ((1.0 - s) * jac[i] + s * jac[i + 1])
-            _add_candidate(cands, clear, c, row, i)
+            s, c = float(s_all[j]), c_all[j]
+            row = n_all[j] @ ((1.0 - s) * jac[i] + s * jac[i + 1])
+            _add_candidate(cands, clear, c, row, int(i))
         for clear, _c, row, i in cands:
             rows.append(row)
             vel.append(k_o * (d_act - clear))
@@ -315,8 +350,7 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     n_steps = int(math.ceil(steps))
     t = np.arange(n_steps + 1) * dt
     p_ref, v_ref = scenario.path(t)
-    names = ([o.name for o in scenario.obstacles] + [p.name for p in scenario.planes]
-             + [b.name for b in scenario.solids])
+    names = [o.name for o in scenario.obstacles] + [p.name for p in scenario.planes]
     qs = np.empty((n_steps + 1, n))
     qds = np.zeros((n_steps + 1, n))
     pts_all = np.empty((n_steps + 1, kin.n_points, 3))
@@ -367,6 +401,7 @@ def plan_kinematic(scenario: Scenario, robot: Robot | str | None = None, *,
     qds[-1] = qds[-2] if n_steps > 0 else 0.0
     runtime = time.perf_counter() - start
 
+    clear.update(solid_clearances(scenario, pts_all))
     ee = pts_all[:, -1, :]
     err = np.linalg.norm(ee - p_ref, axis=1)
     ref_times = scenario.checkpoint_times
