@@ -32,6 +32,10 @@ import pytest
 # cold, so it never would). Off for the suite and the commands it starts; the cache's own
 # tests switch it on in a temporary directory.
 os.environ.setdefault("CDHR_RESULT_CACHE", "0")
+# one BLAS thread per process, as the cdhr command sets (cdhr_design.cli): the suite runs
+# on every core in xdist workers, and a threaded BLAS in each would oversubscribe them
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 #: named groups: node-id prefixes whose tests share results (one worker runs each group)
 GROUPS = {

@@ -289,16 +289,47 @@ class ArmDesign(Result):
             "time_s": self.time_s}
 
 
-def _eig_pairs(m: np.ndarray, dt: float):
-    """Eigen-decomposition with left vectors; the constrained eigenvalues: the N_PAIRS
-    least damped oscillatory ones (Im > 0) and the N_REAL largest real ones."""
-    lam, wl, vr = linalg.eig(m, left=True, right=True)
+def _eig_pairs(m: np.ndarray, dt: float, vectors: bool = True):
+    """Eigenvalues of a discrete closed-loop matrix and the constrained ones: the N_PAIRS
+    least damped oscillatory ones (Im > 0) and the N_REAL largest real ones; with
+    ``vectors`` also their right and left eigenvectors (columns of ``vr``, ``wl``: ``m v =
+    lambda v``, ``w^H m = lambda w^H``, one column per constrained eigenvalue, in the
+    order osc then real), by inverse iteration on ``m - lambda I`` (one LU per
+    eigenvalue: a fraction of a full decomposition with vectors, whose cost is in the
+    vectors of the modes no constraint reads)."""
+    lam = linalg.eigvals(m, check_finite=False)
     zeta, s = _damping(lam, dt)
     osc = np.flatnonzero(lam.imag > 1e-9)
     osc = osc[np.argsort(zeta[osc])][:N_PAIRS]
     real = np.flatnonzero(np.abs(lam.imag) <= 1e-9)
     real = real[np.argsort(-np.abs(lam[real].real))][:N_REAL]
+    if not vectors:
+        return lam, None, None, zeta, s, osc, real
+    picked = np.concatenate([osc, real])
+    vr = np.empty((m.shape[0], picked.size), complex)
+    wl = np.empty_like(vr)
+    eye = np.eye(m.shape[0])
+    for j, idx in enumerate(picked):
+        vr[:, j], wl[:, j] = _eigenvectors(m, lam[idx], eye)
     return lam, wl, vr, zeta, s, osc, real
+
+
+def _eigenvectors(m: np.ndarray, lam: complex, eye: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Right and left unit eigenvectors of ``m`` for its (simple) eigenvalue ``lam``: two
+    steps of inverse iteration with ``m - lam I`` shifted by a relative 1e-10 (so that the
+    factor is not exactly singular)."""
+    shift = lam + 1e-10 * max(abs(lam), 1.0)
+    lu = linalg.lu_factor(m - shift * eye, check_finite=False)
+    n = m.shape[0]
+    out = []
+    for trans in (0, 2):                 # (m - lam I) v = b; (m - lam I)^H w = b
+        x = np.full(n, 1.0 / np.sqrt(n), complex)
+        for _ in range(2):
+            x = linalg.lu_solve(lu, x, trans=trans, check_finite=False)
+            x /= np.linalg.norm(x)
+        out.append(x)
+    return out[0], out[1]
 
 
 class ArmProblem:
@@ -388,17 +419,17 @@ class ArmProblem:
             for k, target in ((1.0, self.zmin), (self.kscale, 0.0)):
                 inner = [(a, b, k * c, k * d) for a, b, c, d in disc]
                 mat = model.closed_loop(inner)
-                lam, wl, vr, zeta, s, osc, real = _eig_pairs(mat, self.dt)
+                lam, wl, vr, zeta, s, osc, real = _eig_pairs(mat, self.dt, vectors=grad)
                 ns = phi.shape[0]
                 osc_set = set(int(i) for i in osc)
-                for idx in [int(i) for i in osc] + [int(i) for i in real]:
+                for col, idx in enumerate([int(i) for i in osc] + [int(i) for i in real]):
                     if idx in osc_set:
                         vals.append(zeta[idx] - target)
                     else:
                         vals.append(-np.log(abs(lam[idx].real)) / self.dt * 1e-2)
                     if not grad:
                         continue
-                    v, w = vr[:, idx], wl[:, idx]
+                    v, w = vr[:, col], wl[:, col]
                     den = np.conj(w) @ v
                     vs, vx = v[:ns], v[ns:].reshape(self.n, o)
                     ws, wx = w[:ns], w[ns:].reshape(self.n, o)

@@ -85,3 +85,19 @@ def test_exit_codes_follow_the_family_and_other_errors_keep_their_traceback(monk
     fails_with(RuntimeError("a bug"))
     with pytest.raises(RuntimeError, match="a bug"):
         cli.main(["params", "list"])
+
+
+@pytest.mark.parametrize("given", [None, "3"])
+def test_the_command_sets_one_blas_thread_unless_the_user_chose(given):
+    """`cdhr` sets OPENBLAS_NUM_THREADS (and MKL's) to 1, before numpy loads (the probe
+    imports it only after the command), and keeps a value the user set."""
+    env_body = ("import os\n"
+                + ("os.environ.pop('OPENBLAS_NUM_THREADS', None)\n" if given is None else
+                   f"os.environ['OPENBLAS_NUM_THREADS'] = {given!r}\n")
+                + "cli.main(['params', 'list'])\n"
+                + "import numpy\n"
+                + "print('VAR', os.environ['OPENBLAS_NUM_THREADS'])\n")
+    proc = subprocess.run([sys.executable, "-c", _PROBE.format(body=env_body, heavy=HEAVY)],
+                          capture_output=True, text=True, check=True)
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("VAR"))
+    assert line == f"VAR {given or '1'}"
