@@ -57,11 +57,25 @@ def test_bad_parameter_file_exits_with_one_line(tmp_path, case):
         assert not (tmp_path / "r").exists()        # nothing half-written
 
 
+@pytest.fixture(scope="module")
+def report_cache(tmp_path_factory):
+    """One cache directory for the reports of this module: the sections that do not
+    depend on the robot (identification, cable damping) are computed by the first report
+    and read back by the next, as a user's second report would."""
+    return tmp_path_factory.mktemp("report-cache")
+
+
 @pytest.mark.parametrize("robot, n_modes", [("two_link_rig", 2), ("gear_joint_bench", 2)])
-def test_report_fast_writes_everything(tmp_path, capsys, robot, n_modes):
+def test_report_fast_writes_everything(tmp_path, capsys, monkeypatch, report_cache, robot,
+                                       n_modes):
+    monkeypatch.setenv("CDHR_CACHE_DIR", str(report_cache))
+    monkeypatch.setenv("CDHR_RESULT_CACHE", "1")
     out = tmp_path / "rep"
     assert main(["report", "--robot", robot, "--out", str(out), "--fast"]) == 0
-    assert "  step simulation: " in capsys.readouterr().out     # progress per section
+    printed = capsys.readouterr().out
+    assert "  step simulation: " in printed                     # progress per section
+    if robot == "gear_joint_bench":                              # the second report
+        assert "identification: " in printed and "from the result cache" in printed
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~mask        # not mkdtemp's 0700
