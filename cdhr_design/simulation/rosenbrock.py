@@ -180,13 +180,16 @@ def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTab
     jac = ca.Function("J", [z, system.u, *pin], [ca.jacobian(rhs, z)])
     h = float(dt) / int(substeps)
     u = ca.SX.sym("u", system.nu)
+    # one step, its common subexpressions merged (~25 % fewer instructions), then inlined
+    # ``substeps`` times: the same instructions as merging those of the whole period, in
+    # a third of the time (the merge grows faster than the expression)
+    inc = ca.Function("increment", [z, u, *pin], [ca.cse(rosenbrock_increment(
+        lambda zz: f(zz, u, *pin), lambda zz: jac(zz, u, *pin), z, h, tableau))])
     x0 = ca.SX.sym("x0", nx)
     zk = ca.vertcat(x0, ca.SX.zeros(2)) if quadratures else x0
     for _ in range(int(substeps)):
-        zk = rosenbrock_increment(lambda zz: f(zz, u, *pin), lambda zz: jac(zz, u, *pin),
-                                  zk, h, tableau)
-    q = zk[nx:] if quadratures else ca.SX.zeros(2)
-    xf, q = ca.cse([zk[:nx], q])     # common subexpressions: ~25 % fewer instructions
+        zk = inc(zk, u, *pin)
+    xf, q = zk[:nx], (zk[nx:] if quadratures else ca.SX.zeros(2))
     return ca.Function("rosenbrock_step", [x0, u, *pin], [xf, q],
                        ["x", "u"] + (["p"] if pin else []), ["xf", "qf"])
 
