@@ -61,9 +61,13 @@ def plot_robustness(result, path: str | Path | None = None, *, bins: int = 30,
             edges = np.linspace(lo, hi, bins + 1)
             ok = finite & result.sample_passed
             bad = finite & ~result.sample_passed
-            ax.hist([vals[ok], vals[bad]], bins=edges, stacked=True,
-                    color=[PASS_COLOUR, FAIL_COLOUR],
-                    label=[f"passed ({int(ok.sum())})", f"not passed ({int(bad.sum())})"])
+            # the stacked histogram as two filled step areas (two patches, not 2 x bins)
+            n_ok = np.histogram(vals[ok], bins=edges)[0]
+            n_all = n_ok + np.histogram(vals[bad], bins=edges)[0]
+            ax.stairs(n_ok, edges, fill=True, color=PASS_COLOUR,
+                      label=f"passed ({int(ok.sum())})")
+            ax.stairs(n_all, edges, baseline=n_ok, fill=True, color=FAIL_COLOUR,
+                      label=f"not passed ({int(bad.sum())})")
         if lim is not None:
             ax.axvline(lim, color="k", ls="--", lw=1.2, label=f"requirement {lim:.4g}")
         w = worst.get(name)
