@@ -85,3 +85,35 @@ def test_casadi_jit_of_an_integrator_leaves_nothing_in_the_working_directory(cac
     np.testing.assert_allclose(res_c.x[-1], res.x[-1], rtol=1e-6, atol=1e-9)
     assert list((cache / "work").iterdir()) == []
     assert not list((cache / "cache").glob(".build-*"))
+
+
+def test_compiled_period_equals_the_vm_and_shares_the_plant_step(cache) -> None:
+    """The compiled control period of the two-link rig gives the virtual machine's next
+    state and outputs (1e-12 relative), and a second controller on the same model compiles
+    its control law only: the plant's step library is shared."""
+    from cdhr_design.models import robots
+    from cdhr_design.params import load_robot
+    from cdhr_design.simulation.sampled import period_function
+
+    system = robots.build(load_robot("two_link_rig"),
+                          robots.ModelOptions(actuator="torque_mode", friction=False))
+    names = ["chain.q[0]", "chain.q[1]"]
+    y = ca.SX.sym("y", 2)
+    z = ca.SX.sym("z", 2)
+
+    def law(gain):
+        r, w = ca.SX.sym("r", 2), ca.SX.sym("w", 0)
+        u = gain * (r - y) - 0.1 * z
+        return ca.Function(f"law{int(gain)}", [z, y, r, w], [0.9 * z + 0.01 * (r - y), u, u])
+
+    rng = np.random.default_rng(5)
+    s0 = np.concatenate([rng.normal(0.0, 0.01, system.nx), [0.1, -0.2]])
+    rw = np.array([0.05, -0.03])
+    for k, gain in enumerate((2.0, 3.0)):
+        ctrl = law(gain)
+        vm = period_function(system, ctrl, names, 5e-3, 3)
+        cc_fn = period_function(system, ctrl, names, 5e-3, 3, compile_c=True)
+        for a, b in zip(vm(s0, rw), cc_fn(s0, rw), strict=True):
+            np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-12,
+                                       atol=1e-14)
+        assert cc.cache_info().entries == 2 + k     # the step once, one law per controller

@@ -125,8 +125,8 @@ def rosenbrock_increment(f, jac, z: ca.SX, h: float | ca.SX,
 
 
 def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
-                    tableau: RosenbrockTableau = RODAS3, quadratures: bool = True
-                    ) -> ca.Function:
+                    tableau: RosenbrockTableau = RODAS3, quadratures: bool = True,
+                    compile_c: bool = False) -> ca.Function:
     """One sample period of ``system`` under a held input, by ``substeps`` fixed steps.
 
     Parameters
@@ -137,6 +137,11 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     tableau : the method (default :data:`RODAS3`)
     quadratures : also integrate the supplied and dissipated power (as two extra states
         of the same method)
+    compile_c : compile one step with the system's C compiler
+        (:func:`~cdhr_design.compile_cache.compiled`) and call it ``substeps`` times: the
+        library depends on the model and the step alone, so every controller, design and
+        run of the same model shares it (a fifth of the code of the whole period: 3 s of
+        gcc for the six-joint model against 8.4 s for five steps inlined)
 
     Returns
     -------
@@ -148,11 +153,11 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
         raise SimulationInputError(f"rosenbrock_step: dt must be > 0 and substeps a positive "
                                    f"integer, got dt={dt!r}, substeps={substeps!r}")
-    key = (id(system), float(dt), int(substeps), tableau, bool(quadratures))
+    key = (id(system), float(dt), int(substeps), tableau, bool(quadratures), bool(compile_c))
     hit = _STEPS.get(key)
     if hit is not None and hit[0] is system:
         return hit[1]
-    step = _build_step(system, dt, substeps, tableau, quadratures)
+    step = _build_step(system, dt, substeps, tableau, quadratures, bool(compile_c))
     if len(_STEPS) > 32:
         _STEPS.clear()
     _STEPS[key] = (system, step)
@@ -165,7 +170,7 @@ _STEPS: dict[tuple, tuple[System, ca.Function]] = {}
 
 
 def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTableau,
-                quadratures: bool) -> ca.Function:
+                quadratures: bool, compile_c: bool = False) -> ca.Function:
     nx = system.nx
     if quadratures:
         z = ca.SX.sym("z", nx + 2)
@@ -185,11 +190,18 @@ def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTab
     # a third of the time (the merge grows faster than the expression)
     inc = ca.Function("increment", [z, u, *pin], [ca.cse(rosenbrock_increment(
         lambda zz: f(zz, u, *pin), lambda zz: jac(zz, u, *pin), z, h, tableau))])
-    x0 = ca.SX.sym("x0", nx)
-    zk = ca.vertcat(x0, ca.SX.zeros(2)) if quadratures else x0
+    sym = ca.SX
+    if compile_c:                   # the compiled step called substeps times (MX calls)
+        from ..compile_cache import compiled
+
+        inc, sym = compiled(inc), ca.MX
+        u = ca.MX.sym("u", system.nu)
+        pin = [ca.MX.sym("p", p.shape[0]) for p in pin]
+    x0 = sym.sym("x0", nx)
+    zk = ca.vertcat(x0, sym.zeros(2)) if quadratures else x0
     for _ in range(int(substeps)):
         zk = inc(zk, u, *pin)
-    xf, q = zk[:nx], (zk[nx:] if quadratures else ca.SX.zeros(2))
+    xf, q = zk[:nx], (zk[nx:] if quadratures else sym.zeros(2))
     return ca.Function("rosenbrock_step", [x0, u, *pin], [xf, q],
                        ["x", "u"] + (["p"] if pin else []), ["xf", "qf"])
 

@@ -94,23 +94,33 @@ def period_function(system: System, controller: ca.Function, measurements: Seque
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is system and hit[1] is controller:
         return hit[2]
-    plant = rosenbrock_step(system, dt, substeps)
+    plant = rosenbrock_step(system, dt, substeps, compile_c=compile_c)
     meas = measurement_function(system, measurements, symbolic=True)
+    # compiled: the plant's step is a library shared by every controller of the model
+    # (rosenbrock_step); the controller and the measurements are compiled apart, small
+    sym = ca.MX if compile_c else ca.SX
     params = system.parameters
-    p = ca.SX.sym("p", 0 if params is None else params.numel())
+    p = sym.sym("p", 0 if params is None else params.numel())
     pin = [] if params is None else [p]
     nx, nz = system.nx, controller.size1_in(0)
-    s = ca.SX.sym("s", nx + nz)
+    s = sym.sym("s", nx + nz)
     x, z = s[:nx], s[nx:]
-    r = ca.SX.sym("r", controller.size1_in(2))
-    w = ca.SX.sym("w", controller.size1_in(3))
-    y = meas(x, ca.SX.zeros(system.nu), *pin)
-    z_next, u, log = controller(z, y, r, w)
+    r = sym.sym("r", controller.size1_in(2))
+    w = sym.sym("w", controller.size1_in(3))
+    if compile_c:
+        ys = ca.SX.sym("x", nx)
+        ps = [ca.SX.sym("p", p.shape[0])] if pin else []
+        zs, rs, ws = (ca.SX.sym(n, controller.size1_in(k)) for n, k in (("z", 0), ("r", 2),
+                                                                         ("w", 3)))
+        law = compiled(ca.Function("control_law", [zs, ys, rs, ws, *ps], controller(
+            zs, meas(ys, ca.SX.zeros(system.nu), *ps), rs, ws)))
+        z_next, u, log = law(z, x, r, w, *pin)
+    else:
+        y = meas(x, sym.zeros(system.nu), *pin)
+        z_next, u, log = controller(z, y, r, w)
     x_next, q = plant(x, u, *pin)
     period = ca.Function("period", [s, ca.vertcat(r, w, p)],
                          [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
-    if compile_c:
-        period = compiled(period)
     if len(_CACHE) > 64:
         _CACHE.clear()
     _CACHE[key] = (system, controller, period)
@@ -145,10 +155,12 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
         at the end of a piece and the run stopped there)
     parameters : values of the system's symbolic parameters (``system.parameters``, e.g.
         :func:`~cdhr_design.models.robots.build` with ``symbolic_cable``)
-    compile_c : compile the period function with the system's C compiler (about 4 s the
-        first time an expression is seen, then ~10x faster runs; the library is kept in
-        the user's compile cache, :mod:`cdhr_design.compile_cache`, for later runs and
-        other processes)
+    compile_c : compile with the system's C compiler: the plant's Rosenbrock step once
+        per model (:func:`~.rosenbrock.rosenbrock_step`, shared by every controller and
+        design of that model: about 3 s of gcc for the six-joint model) and the control law
+        with the measurements apart (small); runs are then several times faster.  The
+        libraries are kept in the user's compile cache (:mod:`cdhr_design.compile_cache`)
+        for later runs and other processes
 
     Returns
     -------
