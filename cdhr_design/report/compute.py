@@ -118,7 +118,6 @@ def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     process while the control design runs in this one."""
     return {"power_balance": (_variant_tuple, (robot, 8 if fast else 64)),
             "identification": (identification_runs, (fast,)),
-            "pulleys": (pulley_designs, (robot, fast)),
             "cable_damping": (cable_damping_runs, ()),
             "gripper": (gripper_run, (robot, fast)),
             **({"spatial": (spatial_run, (fast,))} if spatial_report(robot) else {})}
@@ -174,10 +173,10 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                  cache: bool | None = None) -> ReportData:
     """Compute the report of a robot (default the prototype of Table A.4).
 
-    The sections that depend on nothing else (power balance, identification, pulleys,
-    cable damping, gripper, the spatial robot)
-    run in a second process when two cores or more are available, while this one
-    computes the models, the inner loops, the validation and the trajectories.
+    The sections that depend on nothing else (power balance, identification, cable
+    damping, gripper, the spatial robot) run in a second process when two cores or more
+    are available, while this one computes the models, the inner loops, the validation,
+    the trajectories and the pulleys.
 
     Parameters
     ----------
@@ -271,6 +270,9 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                                       keys.get("validation")),
                        trajectory_runs, robot, (val or {}).get("six_joint_design"), inner,
                        fast) if robot.name == "planar6_ansaldo" else None
+        # last here: the side sections take longer (measured, --fast: 13 s here, 20 s
+        # there with the worker's start), so the pulleys even the two out
+        pulleys = section("pulleys", (robot, fast), pulley_designs, robot, fast)
         collect(wait=True)
     finally:
         if pool is not None:
@@ -278,7 +280,7 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step,
                       variants=results["power_balance"], timings=timings,
-                      identification=results["identification"], pulleys=results["pulleys"],
+                      identification=results["identification"], pulleys=pulleys,
                       cable_damping=results["cable_damping"],
                       inner_loops=inner, validation=val, trajectory=traj, fast=fast,
                       gripper=results["gripper"], spatial=results.get("spatial"),
