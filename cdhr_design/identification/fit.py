@@ -112,11 +112,22 @@ def _solve(evaluate, y, p0, names, *, sigma, scale, bounds, what, correlated) ->
         raise IdentificationError(f"{what}: {n} data points for {npar} parameters")
     s = np.ones(npar) if scale is None else np.asarray(scale, dtype=float)
 
+    last: dict = {}
+
+    def evaluated(z):
+        """The model and its Jacobian at z, once per point: least_squares asks for the
+        residuals and then the Jacobian at the same point, and one evaluation gives both
+        (a forward-sensitivity pass of the whole record)."""
+        key = np.asarray(z, float).tobytes()
+        if last.get("key") != key:
+            last["key"], last["value"] = key, evaluate(z * s)
+        return last["value"]
+
     def fun(z):
-        return w * (y - evaluate(z * s)[0])
+        return w * (y - evaluated(z)[0])
 
     def jacobian(z):
-        return -(w[:, None] * evaluate(z * s)[1]) * s[None, :]
+        return -(w[:, None] * evaluated(z)[1]) * s[None, :]
 
     lb, ub = (-np.inf, np.inf) if bounds is None else bounds
     try:
