@@ -36,6 +36,7 @@ from cdhr_design.analysis.gear_joint import (
     identify_bench,
 )
 from cdhr_design.analysis.gear_joint_feedforward import feedforward_comparison
+from cdhr_design.compile_cache import have_compiler
 
 #: feed-forward sweep size: the test's fast mode and the full run
 SWEEP = {True: 2, False: 20}
@@ -112,7 +113,7 @@ def run(out_dir=None, fast: bool = True) -> dict:
     bench = gear_joint_bench_study(pipeline=pipe)
     _parameters(bench)
     _simulation(bench)
-    ff = feedforward_comparison(pipe, samples=SWEEP[fast])
+    ff = feedforward_comparison(pipe, samples=SWEEP[fast], compile_c=have_compiler())
     print("Section 6.2: sliding-cable friction as feed-forward (published: proposed, no "
           "value)")
     print("  " + ff.table().replace("\n", "\n  "))

@@ -140,8 +140,12 @@ def spatial_section(fast: bool = True, progress=None) -> SpatialSection:
     ff = None
     if not fast:
         from ..analysis.gear_joint_feedforward import feedforward_comparison
+        from ..compile_cache import have_compiler
 
-        ff = timed("feed-forward sweep", feedforward_comparison, pipe, samples=20)
+        # compiled: the 24 runs share one plant step and one control law per reading
+        # (26 s in the virtual machine, 10 s compiled, the same numbers)
+        ff = timed("feed-forward sweep", feedforward_comparison, pipe, samples=20,
+                   compile_c=have_compiler())
     scenario = load_scenario(SCENARIO)
     plan = timed("kinematic plan", plan_kinematic, scenario, robot)
     clearance = link_clearance(scenario, plan.points)
