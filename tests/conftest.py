@@ -34,7 +34,9 @@ import pytest
 os.environ.setdefault("CDHR_RESULT_CACHE", "0")
 # one BLAS thread per process, as the cdhr command sets (cdhr_design.cli): the suite runs
 # on every core in xdist workers, and a threaded BLAS in each would oversubscribe them
-for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+from cdhr_design.cli import BLAS_THREAD_VARIABLES  # noqa: E402 - imports no numpy
+
+for _var in BLAS_THREAD_VARIABLES:
     os.environ.setdefault(_var, "1")
 
 #: named groups: node-id prefixes whose tests share results (one worker runs each group)

@@ -277,8 +277,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                                       keys.get("validation")),
                        trajectory_runs, robot, (val or {}).get("six_joint_design"), inner,
                        fast) if robot.name == "planar6_ansaldo" else None
-        # last here: the side sections take longer (measured, --fast: 13 s here, 20 s
-        # there with the worker's start), so the pulleys even the two out
+        # here, last: without them the side sections took longer than these (measured,
+        # --fast: 13 s here, 20 s there), with them the two processes are even
         pulleys = section("pulleys", (robot, fast), pulley_designs, robot, fast)
         collect(wait=True)
     finally:

@@ -12,7 +12,7 @@ import numpy as np
 from ...errors import InputError
 from ...models.routing import anchor_trajectory
 from ...params import Robot, load_robot
-from ..geometry import LinkKinematics, link_kinematics, segment_closest_point
+from ..geometry import LinkKinematics, link_kinematics
 from ..scenario import SOLID_SECTIONS, Scenario, ScenarioError, closest_on_segments
 from .result import CheckpointReach, KinematicPlan
 from .settings import IK_METHODS, IKGains
@@ -36,18 +36,14 @@ def _robot_of(scenario: Scenario, robot: Robot | str | None) -> Robot:
 
 
 def _clearances(scenario: Scenario, pts: np.ndarray) -> dict[str, float]:
-    """Least clearance of the links (segments between ``pts``) per repulsive obstacle and
-    plane, m."""
+    """Least clearance of the links (segments between ``pts``) per repulsive obstacle,
+    plane and solid, m."""
     out: dict[str, float] = {}
     for ob in scenario.repulsive:
-        vals = []
-        for i in range(len(pts) - 1):
-            _s, c = segment_closest_point(pts[i], pts[i + 1], ob.centre)
-            vals.append(float(np.linalg.norm(c - ob.centre)) - ob.radius - ob.safety)
-        out[ob.name] = min(vals)
-    for solid in scenario.solids:
-        _s, _c, dist, _n = closest_on_segments(solid, pts[:-1], pts[1:])
-        out[solid.name] = float(np.min(dist)) - solid.safety
+        _s, c = _segments_closest(pts[:-1], pts[1:], ob.centre)
+        out[ob.name] = float(np.min(np.linalg.norm(c - ob.centre, axis=1))) - ob.radius \
+            - ob.safety
+    out.update({k: float(v[0]) for k, v in solid_clearances(scenario, pts[None]).items()})
     for pl in scenario.planes:
         out[pl.name] = float(np.min(pl.clearance(pts)))
     return out
