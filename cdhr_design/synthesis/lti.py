@@ -4,8 +4,8 @@ python-control's ``forced_response`` steps the discretised system through every 
 a Python loop (about 0.3 s for the 20,001-sample step responses of the Table 3.1 checks,
 which the inner-loop design evaluates dozens of times).  The same zero-order-hold
 recursion ``x_k+1 = A_d x_k + B_d`` (exact for a step input) is evaluated here in blocks:
-the block starts by the recursion with ``A_d^L``, the samples inside every block at once
-with the stored powers ``A_d^j``.  The result equals ``forced_response``'s to round-off
+the block starts by the recursion with ``A_d^L``, the outputs inside every block at once
+with the stored rows ``C A_d^j``.  The result equals ``forced_response``'s to round-off
 (tested); a ramp's value at one instant needs no time grid at all (Van Loan's augmented
 matrix exponential).
 """
@@ -18,7 +18,8 @@ from scipy import linalg
 
 from ..errors import InputError
 
-__all__ = ["ramp_response_at", "step_response_samples"]
+__all__ = ["ramp_response_at", "ramp_response_matrices", "step_response_matrices",
+           "step_response_samples"]
 
 _BLOCK = 128
 
@@ -48,7 +49,19 @@ def step_response_samples(system, t: np.ndarray) -> np.ndarray:
     ndarray, shape (noutputs, N)
         The outputs (units of the system's outputs per unit input).
     """
-    a, b, c, d = _matrices(system)
+    return step_response_matrices(*_matrices(system), t)
+
+
+def step_response_matrices(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray,
+                           t: np.ndarray) -> np.ndarray:
+    """:func:`step_response_samples` of the continuous system ``(a, b, c, d)`` (2-D arrays,
+    one input), without python-control.
+
+    Only the outputs are formed: with the zero-order-hold recursion's block starts
+    ``s_k`` (the state every ``L`` samples), the sample ``j`` of block ``k`` is ``C A_d^j
+    s_k + C g_j + D`` (``g_j = sum_{i<j} A_d^i B_d``), the rows ``C A_d^j`` computed once
+    -- a fraction of the work of forming every state."""
+    a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (a, b, c, d))
     t = np.asarray(t, dtype=float)
     n_t, n = t.size, a.shape[0]
     if n_t < 2:
@@ -63,22 +76,26 @@ def step_response_samples(system, t: np.ndarray) -> np.ndarray:
     e = linalg.expm(m)
     ad, bd = e[:n, :n], e[:n, n]
     block = min(_BLOCK, n_t)
-    powers = np.empty((block, n, n))                 # A_d^j
-    gains = np.empty((block, n))                     # sum_{i<j} A_d^i B_d: j steps from 0
-    powers[0], gains[0] = np.eye(n), 0.0
-    for j in range(1, block):
-        powers[j] = ad @ powers[j - 1]
-        gains[j] = ad @ gains[j - 1] + bd
-    ad_l = ad @ powers[-1]
-    g_l = ad @ gains[-1] + bd
+    rows = np.empty((block, c.shape[0], n))         # C A_d^j
+    gains = np.empty((block + 1, n))                 # g_j: j steps from the zero state
+    rows[0], gains[0], gains[1] = c, 0.0, bd
+    power, done = ad, 1                              # A_d^done; rows and gains known < done
+    while done < block:                              # doubling: j + done from j
+        m = min(done, block - done)
+        rows[done:done + m] = rows[:m] @ power
+        gains[done + 1:done + m + 1] = gains[done] + gains[1:m + 1] @ power.T
+        power = power @ power if done + m < block else power
+        done += m
+    ad_l = np.linalg.matrix_power(ad, block)
+    g_l = gains[block]
+    gains = gains[:block]
     n_blocks = -(-n_t // block)
     starts = np.empty((n_blocks, n))
     starts[0] = 0.0
     for k in range(1, n_blocks):
         starts[k] = ad_l @ starts[k - 1] + g_l
-    x = np.einsum("jab,kb->kja", powers, starts) + gains[None, :, :]
-    x = x.reshape(n_blocks * block, n)[:n_t]
-    return c @ x.T + d
+    y = np.einsum("jpa,ka->pkj", rows, starts) + (gains @ c.T).T[:, None, :]
+    return y.reshape(c.shape[0], n_blocks * block)[:, :n_t] + d
 
 
 def ramp_response_at(system, t_end: float, slope: float = 1.0) -> np.ndarray:
@@ -89,7 +106,14 @@ def ramp_response_at(system, t_end: float, slope: float = 1.0) -> np.ndarray:
     -------
     ndarray, shape (noutputs,)
     """
-    a, b, c, d = _matrices(system)
+    return ramp_response_matrices(*_matrices(system), t_end, slope)
+
+
+def ramp_response_matrices(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray,
+                           t_end: float, slope: float = 1.0) -> np.ndarray:
+    """:func:`ramp_response_at` of the continuous system ``(a, b, c, d)`` (2-D arrays,
+    one input) [output units at ``t_end`` s]."""
+    a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (a, b, c, d))
     n = a.shape[0]
     m = np.zeros((n + 2, n + 2))
     m[:n, :n], m[:n, n] = a, b[:, 0]

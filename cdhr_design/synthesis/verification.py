@@ -16,7 +16,7 @@ import numpy as np
 
 from ..params import Robot
 from ..results import Check, Result, Status
-from .lti import ramp_response_at, step_response_samples
+from .lti import ramp_response_matrices, step_response_matrices
 from .plant import joint_plants
 from .requirements import Requirements
 from .uncertainty import parameter_box
@@ -126,9 +126,26 @@ def step_metrics(system, t_final: float, settle: float = 0.02,
     value (or a final value of zero) has infinite rise and settling times; one still
     outside the band at ``t_final`` has an infinite settling time.
     """
+    s = control.ss(system)
+    mats = tuple(np.atleast_2d(np.asarray(m, float)) for m in (s.A, s.B, s.C, s.D))
+    return _step_metrics(mats, t_final, settle, points)
+
+
+def _dc_gain(a, b, c, d) -> float:
+    """-C A^-1 B + D of a SISO system (inf where A is singular)."""
+    if a.shape[0] == 0:
+        return float(d[0, 0])
+    try:
+        return float((d - c @ np.linalg.solve(a, b))[0, 0])
+    except np.linalg.LinAlgError:
+        return float("inf")
+
+
+def _step_metrics(mats, t_final: float, settle: float, points: int):
+    """:func:`step_metrics` of the SISO system ``mats = (A, B, C, D)``."""
     t = np.linspace(0.0, t_final, points)
-    y = np.ravel(step_response_samples(system, t))
-    y_f = float(np.real(np.ravel(control.ss(system).dcgain())[0]))
+    y = np.ravel(step_response_matrices(*mats, t))
+    y_f = _dc_gain(*mats)
     if not np.isfinite(y_f) or abs(y_f) < 1e-12:
         return float("inf"), float("inf"), float("inf")
     z = y / y_f
@@ -157,25 +174,63 @@ def step_metrics(system, t_final: float, settle: float = 0.02,
     return float(rise), settling, overshoot
 
 
+def _matrices(system) -> tuple[np.ndarray, ...]:
+    s = system if isinstance(system, control.StateSpace) else control.ss(system)
+    return tuple(np.atleast_2d(np.asarray(m, float)) for m in (s.A, s.B, s.C, s.D))
+
+
+def _loops(controller, plant):
+    """The complementary sensitivity T = L / (1 + L) and the sensitivity S = 1 / (1 + L)
+    of the loop L = plant x controller, as (A, B, C, D) arrays: python-control's
+    ``series`` and ``feedback`` formulas (state ``[x_controller; x_plant]``), without
+    building its system objects (the optimiser of :mod:`.arm` verifies thousands of
+    loops)."""
+    ak, bk, ck, dk = _matrices(controller)
+    ag, bg, cg, dg = _matrices(plant)
+    nk, ng = ak.shape[0], ag.shape[0]
+    a1 = np.block([[ak, np.zeros((nk, ng))], [bg @ ck, ag]])
+    b1 = np.concatenate((bk, bg @ dk), axis=0)
+    c1 = np.concatenate((dg @ ck, cg), axis=1)
+    d1 = dg @ dk
+    f = np.eye(1) + d1
+    if abs(f[0, 0]) < 1e-14:
+        raise ValueError("1 + L(inf) is singular: the loop has no proper closed loop")
+    e = np.linalg.solve(f, np.eye(1))
+    t1 = np.eye(1) - d1 @ e
+    t2 = np.eye(1) - e @ d1
+    t_cl = (a1 - b1 @ e @ c1, b1 @ t2, t1 @ c1, d1 @ t2)
+    e_c = np.linalg.solve(f, c1)
+    s_cl = (a1 - b1 @ e_c, b1 @ t2, -e_c, t2)
+    return t_cl, s_cl
+
+
+def _gain_at(mats, w: float) -> float:
+    """|G(j w)| of the SISO system ``mats`` [its units]."""
+    a, b, c, d = mats
+    if a.shape[0] == 0:
+        return float(abs(d[0, 0]))
+    x = np.linalg.solve(1j * w * np.eye(a.shape[0]) - a, b)
+    return float(abs((c @ x + d)[0, 0]))
+
+
 def verify(controller, plant, req: Requirements, horizon: float = 30.0,
            points: int = 20001) -> Verification:
     """Check Table 3.1 on the loop ``plant`` (command -> dF) with ``controller``
     (error -> command): step (rise 10-90 %, 2 % settling, overshoot; :func:`step_metrics`
     on ``points`` samples), ramp error after ``horizon`` seconds [N], steady responses to
-    d_p (direct path) and d_s (sensor) [N]."""
-    loop = control.series(control.ss(controller), control.ss(plant))
-    t_cl = control.feedback(loop, 1)
-    s_cl = control.feedback(control.ss([], [], [], [[1.0]]), loop)
-    stable = bool(np.all(np.real(t_cl.poles()) < 0))
+    d_p (direct path) and d_s (sensor) [N].
+
+    The closed loops are formed as arrays (:func:`_loops`: python-control's formulas,
+    equal to its ``feedback(series(...))`` to round-off, tested)."""
+    t_cl, s_cl = _loops(controller, plant)
+    stable = bool(np.all(np.real(np.linalg.eigvals(t_cl[0])) < 0))
     if not stable:
         return Verification(checks=(), stable=False)
-    rise, settling, overshoot = step_metrics(t_cl, max(20 * req.settling_time_s, 10.0),
-                                             points=points)
-    ramp_err = float(np.abs(ramp_response_at(s_cl, horizon, req.r0_N_s)[0]))
-    dp = req.dp0_N * float(np.abs(control.frequency_response(s_cl, [req.wp_rad_s])
-                                  .complex).ravel()[0])
-    ds = req.ds0_N * float(np.abs(control.frequency_response(t_cl, [req.ws_rad_s])
-                                  .complex).ravel()[0])
+    rise, settling, overshoot = _step_metrics(t_cl, max(20 * req.settling_time_s, 10.0),
+                                              0.02, points)
+    ramp_err = float(np.abs(ramp_response_matrices(*s_cl, horizon, req.r0_N_s)[0]))
+    dp = req.dp0_N * _gain_at(s_cl, req.wp_rad_s)
+    ds = req.ds0_N * _gain_at(t_cl, req.ws_rad_s)
     achieved = (ramp_err, dp, ds, rise, settling, overshoot)
     required = (req.ramp_error_N, req.dp_response_N, req.ds_response_N, req.rise_time_s,
                 req.settling_time_s, 100 * req.overshoot)
