@@ -86,14 +86,45 @@ def cable_plant(robot: Robot, joint: int) -> control.TransferFunction:
     [N s/m]; the form of eq. (3.7)."""
     i = _index(robot, joint)
     mat = robot.cable_material
-    pair = cab.cable_pair(1, length=robot.cables.length[i], preload=robot.cables.preload[i],
-                          K1=mat.K1, c2=mat.c2, K3=mat.K3, c3=mat.c3, kind="four_element")
-    sys_ = assemble("cable_pair", [pair, flow_source(1, name="nut"),
-                                   flow_source(1, name="anchor")],
-                    bonds=[("cables.actuator", "nut.port"), ("cables.joint", "anchor.port")])
-    lin = sys_.linearize(np.zeros(sys_.nx), outputs=["cables.dF"])
+    lin = _cable_linearisation(float(robot.cables.length[i]), float(robot.cables.preload[i]))
+    a, b, c, d = (np.asarray(m, dtype=float)
+                  for m in lin(np.array([mat.K1, mat.c2, mat.K3, mat.c3], dtype=float)))
     # the nut source's flow points into the source: v_a = -(input 0)
-    return -control.ss2tf(lin[0, 0])
+    return -control.ss2tf(control.ss(a, b[:, :1], c, d[:, :1]))
+
+
+#: (cable length [m], preload [N]) -> CasADi Function (K1, c2, K3, c3) -> (A, B, C, D)
+_CABLE_LINEAR: dict = {}
+
+
+def _cable_linearisation(length: float, preload: float):
+    """The linearised cable pair of :func:`cable_plant` (held joint end, output dF) with
+    the material K1, c2, K3, c3 symbolic: assembled and differentiated once per cable
+    geometry, evaluated per parameter set (the cable-parameter box of
+    :mod:`.uncertainty` asks for 49 sets per joint).  Inputs are the nut's and the
+    anchor's flows, in the order of the assembled system (input 0, the nut's, is the
+    one :func:`cable_plant` reads, as ``System.linearize(...)[0, 0]`` does)."""
+    import casadi as ca
+
+    key = (length, preload)
+    fun = _CABLE_LINEAR.get(key)
+    if fun is None:
+        mat = ca.SX.sym("material", 4)
+        pair = cab.cable_pair(1, length=length, preload=preload, K1=mat[0], c2=mat[1],
+                              K3=mat[2], c3=mat[3], kind="four_element")
+        sys_ = assemble("cable_pair", [pair, flow_source(1, name="nut"),
+                                       flow_source(1, name="anchor")],
+                        bonds=[("cables.actuator", "nut.port"), ("cables.joint", "anchor.port")])
+        y = ca.vec(sys_.outputs["cables.dF"])
+        zero_x, zero_u = ca.DM.zeros(sys_.nx), ca.DM.zeros(sys_.nu)
+        jac = [ca.jacobian(sys_.xdot, sys_.x), ca.jacobian(sys_.xdot, sys_.u),
+               ca.jacobian(y, sys_.x), ca.jacobian(y, sys_.u)]
+        at_zero = ca.substitute(jac, [sys_.x, sys_.u], [zero_x, zero_u])
+        fun = ca.Function("cable_pair_linear", [mat], at_zero)
+        if len(_CABLE_LINEAR) > 16:
+            _CABLE_LINEAR.clear()
+        _CABLE_LINEAR[key] = fun
+    return fun
 
 
 def actuator_plant(robot: Robot, joint: int, torque_unit: str = "permille"

@@ -47,6 +47,24 @@ def test_cable_plant_equals_hand_derivation(joint):
     np.testing.assert_allclose(_resp(joint_plants(ROBOT, joint).cable), _resp(ref), rtol=1e-8)
 
 
+
+def test_cable_plant_follows_the_material_over_the_box():
+    """The cable pair is linearised once per cable geometry with the material symbolic
+    (synthesis.plant._cable_linearisation): every set of the Table A.2 box, on joints of two
+    lengths, still equals the hand derivation of eq. (2.25) for its own material."""
+    from cdhr_design.synthesis.plant import cable_plant
+    from cdhr_design.synthesis.uncertainty import parameter_box
+
+    s = control.tf("s")
+    for joint in (1, 6):
+        lc = ROBOT.cables.length[joint - 1]
+        for r in parameter_box(ROBOT, n_random=2)[::3]:
+            mat = r.cable_material
+            a = mat.K1 * (mat.c2 + mat.c3) / (mat.c2 * mat.c3)
+            b, e = mat.K3 / mat.c3, mat.K1 / mat.c3
+            ref = mat.K1 * (2 / lc) * (s + b) / ((s + a) * (s + b) - b * e)
+            np.testing.assert_allclose(_resp(cable_plant(r, joint)), _resp(ref), rtol=1e-8)
+
 def test_nominal_plant_matches_real_in_the_band():
     """B.3: the nominal plants agree with the real ones between the creep pole and the
     current-loop poles (1e-3 .. 1e2 rad/s) to a few per cent."""
