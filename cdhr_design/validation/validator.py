@@ -176,13 +176,34 @@ def _check_pulley_ranges(design: CascadeDesign, trajectory: JointTrajectory) -> 
                 f"trajectory moves J{j} over [{lo_q[i]:.4g}, {hi_q[i]:.4g}] rad")
 
 
+#: the frictionless torque-mode models of :func:`rest_state`, by parameter set and options
+_HELD: dict[bytes, object] = {}
+
+
+def _held_model(robot: Robot, opts):
+    """The model :func:`rest_state` solves on (torque-mode drivers, friction off, the
+    cable model, damping time and pulleys of ``opts``), built once per parameter set and
+    options: a coupled linearisation asks for the rest state at every design pose."""
+    key = fingerprint(robot) + repr((opts.cable, opts.cable_damping_time)).encode()
+    for j, (theta, torque) in sorted((opts.pulleys or {}).items()):
+        key += f"|pulley{j}".encode() + np.asarray(theta, float).tobytes() + \
+            np.asarray(torque, float).tobytes()
+    hit = _HELD.get(key)
+    if hit is None:
+        if len(_HELD) > 8:
+            _HELD.clear()
+        hit = _HELD[key] = robots.build(robot, actuator="torque_mode", friction=False,
+                                        cable=opts.cable,
+                                        cable_damping_time=opts.cable_damping_time,
+                                        pulleys=opts.pulleys)
+    return hit
+
 def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Static state at joint angles ``q0`` [rad] under gravity, with the motor torques
     [N m] that hold it (cable strains, motor currents and the drivers' integrators solved;
     friction off for the solve: at rest it is not engaged)."""
     opts = system.robot_model.options
-    free_sys = robots.build(robot, actuator="torque_mode", friction=False, cable=opts.cable,
-                            cable_damping_time=opts.cable_damping_time, pulleys=opts.pulleys)
+    free_sys = _held_model(robot, opts)
     chain = system.robot_model.chain
     n = robot.n_joints
     jl = robot.cable_jacobian_matrix(q0)
