@@ -222,6 +222,11 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         # loading them again (2.5 s of the quick report)
         method = "fork" if ("fork" in mp.get_all_start_methods()
                             and threading.active_count() == 1) else "spawn"
+        if method == "fork":
+            # both processes need python-control (with scipy.signal and pyplot) and cvxpy:
+            # imported once, here, before the fork, not once in each (1.4 s)
+            import control  # noqa: F401
+            import cvxpy  # noqa: F401
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
         futures = {name: pool.submit(_timed, name, side_keys[name], fn, args, use)
                    for name, (fn, args) in side.items()}
