@@ -115,9 +115,11 @@ def rest_state(system: System, q_guess) -> np.ndarray:
 def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     """The sections that depend on nothing else of the report: name -> (function,
     arguments).  Their results are plain data (picklable), so they can run in another
-    process while the control design runs in this one."""
+    process while the control design runs in this one.  With the full spatial section
+    (the longest), the identification runs in this process instead (:func:`build_report`)."""
     return {"power_balance": (_variant_tuple, (robot, 8 if fast else 64)),
-            "identification": (identification_runs, (fast,)),
+            **({"identification": (identification_runs, (fast,))}
+               if fast or not spatial_report(robot) else {}),
             "cable_damping": (cable_damping_runs, ()),
             "gripper": (gripper_run, (robot, fast)),
             **({"spatial": (spatial_run, (fast,))} if spatial_report(robot) else {})}
@@ -176,7 +178,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     The sections that depend on nothing else (power balance, identification, cable
     damping, gripper, the spatial robot) run in a second process when two cores or more
     are available, while this one computes the models, the inner loops, the validation,
-    the trajectories and the pulleys.
+    the trajectories and the pulleys (and, beside the full spatial section, the
+    identification: :func:`_side_sections`).
 
     Parameters
     ----------
@@ -285,6 +288,11 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         # here, last: without them the side sections took longer than these (measured,
         # --fast: 13 s here, 20 s there), with them the two processes are even
         pulleys = section("pulleys", (robot, fast), pulley_designs, robot, fast)
+        if "identification" not in side_keys:
+            # the full report's spatial section alone outlasts everything here (measured:
+            # 129 s there, 103 s here), so the identification runs here after the rest
+            results["identification"] = section("identification", (fast,),
+                                                identification_runs, fast)
         collect(wait=True)
     finally:
         if pool is not None:
