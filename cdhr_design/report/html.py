@@ -143,51 +143,53 @@ def write_report(data: ReportData, out_dir: str | Path) -> Path:
 
 
 def _figure_jobs(data: ReportData, tmp: Path) -> list[tuple[float, str, object]]:
-    """The report's figures as (relative cost, the section whose result they draw,
-    function drawing them into ``tmp``)."""
-    jobs = [(1, "step_simulation",
+    """The report's figures as (cost, the section whose result they draw, function
+    drawing them into ``tmp``).  The cost is the CPU time drawing it took in tenths of a
+    second (measured on the quick form, 2026-12-18), by which :func:`_draw` shares the
+    figures between two processes."""
+    jobs = [(4, "step_simulation",
              lambda: plot_step_response(data.step, tmp / "step_response.png")),
-            (1, "rest_pose_and_modes", lambda: plot_modes(data.modes, tmp / "modes.png")),
-            (1, "step_simulation",
+            (2, "rest_pose_and_modes", lambda: plot_modes(data.modes, tmp / "modes.png")),
+            (2, "step_simulation",
              lambda: plot_energy_audit(data.step.audit, tmp / "energy_audit.png"))]
     for run in data.identification:
-        jobs.append((1, "identification",
+        jobs.append((3, "identification",
                      lambda run=run: run.fit.plot(tmp / f"identification_{run.fit.kind}.png")))
     if data.pulleys:
         from ..plotting.pulley import plot_constraints, plot_profiles, plot_torque
 
         for k, (_title, rep) in enumerate(data.pulleys):
-            for name, fn in (("profiles", plot_profiles), ("torque", plot_torque),
-                             ("constraints", plot_constraints)):
-                jobs.append((1.5, "pulleys", lambda rep=rep, fn=fn, f=f"pulley_{k}_{name}.png":
-                             fn(rep, tmp / f)))
+            for name, fn, cost in (("profiles", plot_profiles, 3), ("torque", plot_torque, 2),
+                                   ("constraints", plot_constraints, 5)):
+                jobs.append((cost, "pulleys",
+                             lambda rep=rep, fn=fn, f=f"pulley_{k}_{name}.png": fn(rep, tmp / f)))
     if data.inner_loops:
         from ..plotting.synthesis import plot_inner_loop
 
         for d in data.inner_loops:
-            jobs.append((2, "inner_loops", lambda d=d: plot_inner_loop(d, tmp)))
+            jobs.append((8, "inner_loops", lambda d=d: plot_inner_loop(d, tmp)))
     if data.validation:
         v = data.validation
         jobs += [(5, "validation", lambda: v["nominal"].plot(tmp / "validation_rig.png")),
-                 (5, "validation",
+                 (4, "validation",
                   lambda: v["with_pulley"].plot(tmp / "validation_rig_pulley.png")),
-                 (18, "validation", lambda: v["closed_loop_robustness"].plot(
+                 (19, "validation", lambda: v["closed_loop_robustness"].plot(
                      tmp / "robustness_closed_loop.png"))]
         if v.get("six_joint") is not None:
-            jobs.append((5, "validation",
+            jobs.append((14, "validation",
                          lambda: v["six_joint"].plot(tmp / "validation_six_joint.png")))
         if v.get("arm_nominal") is not None:
             jobs.append((5, "validation",
                          lambda: v["arm_nominal"].plot(tmp / "validation_rig_arm.png")))
     if data.gripper is not None:
-        jobs.append((2, "gripper", lambda: data.gripper.plot(tmp / "gripper.png")))
+        jobs.append((3, "gripper", lambda: data.gripper.plot(tmp / "gripper.png")))
     jobs += [(cost, "spatial", fn) for cost, fn in spatial_figure_jobs(data.spatial, tmp)]
     if data.trajectory:
         t = data.trajectory
         for kind in ("scenario", "strip"):
-            jobs.append((3, "trajectory",
+            jobs.append((2.5, "trajectory",
                          lambda kind=kind: t["plan"].plot(kind, tmp / f"plan_{kind}.png")))
-        jobs.append((3, "trajectory",
+        jobs.append((4, "trajectory",
                      lambda: t["comparison"].plot(path=tmp / "elasticity.png")))
         closed = t.get("closed_loop")
         if closed is not None and closed.gain_margin is not None:
@@ -258,7 +260,7 @@ def _draw(jobs: list[tuple[float, object]]) -> None:
     from ..cores import available_cores
 
     if available_cores() < 2 or "fork" not in mp.get_all_start_methods() or \
-            sum(c for c, _ in jobs) < 8:
+            sum(c for c, _ in jobs) < 10:
         _draw_all(jobs)
         return
     mine, theirs, load = [], [], [0.0, 0.0]

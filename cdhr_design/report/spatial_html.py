@@ -16,16 +16,17 @@ POSES = 8
 
 
 def spatial_figure_jobs(sec, tmp: Path) -> list[tuple[float, object]]:
-    """(relative cost, function writing into ``tmp``): the 3-D plan, the bench fit
-    (Fig. 5.8), the feed-forward comparison (full report) and the HTML 3-D scene."""
+    """(cost [0.1 CPU-s, as in :func:`cdhr_design.report.html._figure_jobs`], function
+    writing into ``tmp``): the 3-D plan, the bench fit (Fig. 5.8), the feed-forward
+    comparison (full report) and the HTML 3-D scene."""
     if sec is None:
         return []
     from ..plotting.arm3d import plot_plan_3d
 
-    jobs = [(3, lambda: plot_plan_3d(sec.plan, tmp / "spatial_plan_3d.png", n_poses=POSES)),
-            (2, lambda: sec.bench.plot(tmp / "spatial_bench.png"))]
+    jobs = [(6, lambda: plot_plan_3d(sec.plan, tmp / "spatial_plan_3d.png", n_poses=POSES)),
+            (5, lambda: sec.bench.plot(tmp / "spatial_bench.png"))]
     if sec.feedforward is not None:
-        jobs.append((2, lambda: sec.feedforward.plot(tmp / "spatial_feedforward.png")))
+        jobs.append((4, lambda: sec.feedforward.plot(tmp / "spatial_feedforward.png")))
 
     def scene():
         from ..export import export_arm
@@ -35,9 +36,9 @@ def spatial_figure_jobs(sec, tmp: Path) -> list[tuple[float, object]]:
                    base=scenario.base,
                    obstacles=tuple(scenario.obstacles) + tuple(getattr(scenario, "solids", ())))
 
-    jobs.append((1, scene))
+    jobs.append((7, scene))
     if sec.closed_loop is not None:
-        jobs.append((2, lambda: sec.closed_loop.plot(tmp / "spatial_closed_loop.png")))
+        jobs.append((5, lambda: sec.closed_loop.plot(tmp / "spatial_closed_loop.png")))
     return jobs
 
 
