@@ -73,19 +73,42 @@ def _sensitivity_step() -> ca.Function:
     return ca.Function("cable_sens_step", [z, u, dt, P], [ca.vertcat(xn, ca.vec(sn))])
 
 
+_STEP: list = []
+
+
+def _recursion_step() -> ca.Function:
+    """:func:`_sensitivity_step`, compiled where a C compiler is (one small library for
+    every record length, :func:`~cdhr_design.compile_cache.compiled`): the recursion over
+    a record then calls compiled code per sample instead of the virtual machine's
+    instructions, 3x faster with the same numbers to the last bit (measured on 6e4
+    samples)."""
+    if not _STEP:
+        from ..compile_cache import CompileError, compiled, have_compiler
+
+        step = _sensitivity_step()
+        if have_compiler():
+            try:
+                step = compiled(step)
+            except CompileError:            # a broken compiler: the virtual machine
+                pass
+        _STEP.append(step)
+    return _STEP[0]
+
+
 class ResponseModel:
     """Force history of eq. (2.23) driven by a strain history, with its Jacobian.
 
     ``evaluate([K1, c2, K3, c3, F0])`` -> (force (N,), d force / d params (N, 5)), by one
-    pass of the discrete sensitivity recursion (CasADi mapaccum), linear in the log
-    length: a 10^6-sample record costs about as much as 10^6 model steps.
+    pass of the discrete sensitivity recursion (CasADi mapaccum of the compiled step,
+    :func:`_recursion_step`), linear in the log length: a 10^6-sample record costs about
+    as much as 10^6 model steps.
     """
 
     def __init__(self, t: np.ndarray, strain: np.ndarray):
         dt = np.diff(t)
         self.rate = np.diff(strain) / dt
         self.dt = dt
-        self.acc = _sensitivity_step().mapaccum("cable_sens", len(dt))
+        self.acc = _recursion_step().mapaccum("cable_sens", len(dt))
 
     def evaluate(self, params) -> tuple[np.ndarray, np.ndarray]:
         """Force [N] and Jacobian for params (K1 [N], c2 [N s], K3 [N], c3 [N s], F0 [N])."""

@@ -166,3 +166,31 @@ def test_identified_values_go_back_into_models(tmp_path):
                          [1.27, 1.65]).to_params()
     params.dump(mat, tmp_path / "cable.toml")
     assert params.load(tmp_path / "cable.toml").K1 == pytest.approx(mat.K1)
+
+
+def test_cable_response_model_equals_the_virtual_machines():
+    """The cable fit's recursion runs on the compiled sensitivity step where gcc is
+    (identification.cable._recursion_step): force and Jacobian equal, to the last bit,
+    those of the same recursion in CasADi's virtual machine, on a record with uneven
+    sampling."""
+    from cdhr_design.compile_cache import have_compiler
+    from cdhr_design.identification.cable import (
+        ResponseModel,
+        _recursion_step,
+        _sensitivity_step,
+    )
+
+    if not have_compiler():
+        pytest.skip("no C compiler: the recursion runs in the virtual machine anyway")
+    assert _recursion_step().class_name() == "External"
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 4001))
+    strain = np.concatenate([np.linspace(0.0, 4e-3, 2000), np.full(2001, 4e-3)])
+    strain = strain + 1e-6 * rng.standard_normal(strain.size)
+    p = np.array([1.1e5, 2.2e9, 2.1e6, 2.3e7, 3.0])
+    model = ResponseModel(t, strain)
+    vm = ResponseModel(t, strain)
+    vm.acc = _sensitivity_step().mapaccum("cable_sens", t.size - 1)
+    for got, want in zip(model.evaluate(p), vm.evaluate(p), strict=True):
+        assert np.all(np.isfinite(got)) and np.abs(got).max() > 0
+        np.testing.assert_array_equal(got, want)
