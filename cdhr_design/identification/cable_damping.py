@@ -85,23 +85,65 @@ def _strain(log: Log, length: float, cutoff: float) -> tuple[np.ndarray, np.ndar
     return t, _lowpass(t, strain, cutoff)
 
 
+def _sensitivity_step() -> ca.Function:
+    """(w, r, dt, P, fixed) -> w_next, w = [x (3); vec(dx/dP) (6)]: the step of
+    :func:`_damping_step` and its forward sensitivities to P = (K1, beta) (discrete
+    sensitivity equations)."""
+    f = _damping_step()
+    w = ca.SX.sym("w", 9)
+    r, dt = ca.SX.sym("r"), ca.SX.sym("dt")
+    P, fixed = ca.SX.sym("P", 2), ca.SX.sym("fixed", 3)
+    x, sens = w[:3], ca.reshape(w[3:], 3, 2)
+    xn = f(x, r, dt, P, fixed)
+    sn = ca.jacobian(xn, x) @ sens + ca.jacobian(xn, P)
+    return ca.Function("damping_sens_step", [w, r, dt, P, fixed], [ca.vertcat(xn, ca.vec(sn))])
+
+
+_STEP: list = []
+
+
+def _recursion_step() -> ca.Function:
+    """:func:`_sensitivity_step`, compiled where a C compiler is (one small library for
+    every record, :func:`~cdhr_design.compile_cache.compiled`; as
+    :func:`cdhr_design.identification.cable._recursion_step`)."""
+    if not _STEP:
+        from ..compile_cache import CompileError, compiled, have_compiler
+
+        step = _sensitivity_step()
+        if have_compiler():
+            try:
+                step = compiled(step)
+            except CompileError:            # a broken compiler: the virtual machine
+                pass
+        _STEP.append(step)
+    return _STEP[0]
+
+
 class _Response:
-    """Force of one log as a CasADi function of the parameters (K1, tau_d, k_h, beta, F0)."""
+    """Force of one log and its derivatives in the parameters (K1, tau_d, k_h, beta, F0),
+    by one pass of the sensitivity recursion over the record."""
 
     def __init__(self, t, strain, fixed):
         dt = np.diff(t)
         r = np.diff(strain) / dt
-        n = dt.size
-        P = ca.MX.sym("P", 5)
-        K1, tau, kh, beta, f0 = (P[i] for i in range(5))
-        roll = _damping_step().mapaccum("roll", n)
-        xs = roll(ca.DM.zeros(3), ca.DM(r).T, ca.DM(dt).T, ca.vertcat(K1, beta),
-                  ca.DM(fixed))
-        xs = ca.horzcat(ca.DM.zeros(3), xs)
-        rate = np.concatenate([[r[0]], 0.5 * (r[1:] + r[:-1]), [r[-1]]])
-        force = f0 + K1 * xs[0, :] + kh * xs[2, :] + tau * K1 * ca.DM(rate).T
-        self.function = ca.Function("force", [P], [force.T])
-        self.rate = rate
+        self.acc = _recursion_step().mapaccum("roll", dt.size)
+        self.r, self.dt = r[None, :], dt[None, :]
+        self.fixed = np.asarray(fixed, float)
+        self.rate = np.concatenate([[r[0]], 0.5 * (r[1:] + r[:-1]), [r[-1]]])
+
+    def evaluate(self, K1, tau, kh, beta, f0) -> tuple[np.ndarray, np.ndarray]:
+        """Force [N], (N,), and its derivatives by (K1 [N], tau_d [s], k_h [N], beta [-],
+        F0 [N]), (N, 5): F = F0 + K1 q1 + k_h z + tau_d K1 d(strain)/dt."""
+        w = np.asarray(self.acc(np.zeros(9), self.r, self.dt, np.array([K1, beta], float),
+                                self.fixed))
+        w = np.hstack([np.zeros((9, 1)), w])
+        q1, z = w[0], w[2]
+        d_k1, d_beta = w[3:6], w[6:9]                   # dx/dK1, dx/dbeta
+        force = f0 + K1 * q1 + kh * z + tau * K1 * self.rate
+        jac = np.column_stack([q1 + K1 * d_k1[0] + kh * d_k1[2] + tau * self.rate,
+                               K1 * self.rate, z, K1 * d_beta[0] + kh * d_beta[2],
+                               np.ones_like(q1)])
+        return force, jac
 
 
 def _rig_logs(logs, lengths):
@@ -164,18 +206,32 @@ def identify_cable_damping(logs: list[Log], lengths, material: CableMaterial, *,
     names += [f"F0_{i + 1}" for i in range(k)]
     units += ["N"] * k
     npar = len(names)
-    p = ca.MX.sym("p", npar)
-    K1 = p[0]
-    j = 1
-    tau = kh = 0.0
-    beta = 1.0 / max(float(np.max(np.abs(np.concatenate(strains)))), 1e-9)
-    if viscous:
-        tau, j = p[j], j + 1
+    # where each of (K1, tau_d, k_h, beta) sits in the fit's parameter vector (None: not
+    # fitted, held at 0 or, beta, at the inverse of the largest strain); the offsets F0_i
+    # follow from ``first``
+    beta_held = 1.0 / max(float(np.max(np.abs(np.concatenate(strains)))), 1e-9)
+    where = [0, 1 if viscous else None, None, None]
     if hyst:
-        kh, beta, j = p[j], p[j + 1], j + 2
-    outs = [r.function(ca.vertcat(K1, tau, kh, beta, p[j + i]))
-            for i, r in enumerate(responses)]
-    fun = ca.Function("cable_damping", [p], [ca.vertcat(*outs)])
+        where[2], where[3] = 1 + viscous, 2 + viscous
+    first = 1 + viscous + 2 * hyst
+    sizes = [t.size for t in times]
+
+    def fun(pv):
+        """Forces of every log [N] and their Jacobian in the fit's parameters."""
+        held = (None, 0.0, 0.0, beta_held)
+        k1, tau, kh, beta = (pv[w] if w is not None else held[i] for i, w in enumerate(where))
+        out = np.empty(sum(sizes))
+        jac = np.zeros((out.size, npar))
+        start = 0
+        for i, resp in enumerate(responses):
+            rows = slice(start, start + sizes[i])
+            out[rows], g = resp.evaluate(k1, tau, kh, beta, pv[first + i])
+            for col, w in enumerate(where):
+                if w is not None:
+                    jac[rows, w] = g[:, col]
+            jac[rows, first + i] = g[:, 4]
+            start += sizes[i]
+        return out, jac
     f0s = [float(np.mean(f)) for f in forces]
     amp = max(float(np.max([np.ptp(s) for s in strains])), 1e-9)
     p0 = [material.K1] + ([1e-3] if viscous else []) + \
@@ -189,7 +245,7 @@ def identify_cable_damping(logs: list[Log], lengths, material: CableMaterial, *,
     sol = trajectory_least_squares(fun, y, p0, names, scale=scale,
                                    bounds=(lower, [np.inf] * npar), what=what,
                                    correlated=True)
-    fitted = np.asarray(fun(sol["p"])).ravel()
+    fitted = fun(sol["p"])[0]
     cov = sol["cov"]
     d = np.sqrt(np.diag(cov))
     ss = float(np.sum((y - y.mean()) ** 2))

@@ -158,3 +158,34 @@ def test_bad_logs_and_options_are_refused_in_one_line(tmp_path, capsys):
     write_log(path, bench.columns)
     assert main(["identify", "cable-damping", str(path)]) == 2
     assert "give the sample length(s) with --length" in capsys.readouterr().err
+
+
+def test_response_jacobian_equals_casadis_derivative():
+    """The fit's force and Jacobian (one pass of the sensitivity recursion, on the
+    compiled step where gcc is) against CasADi's own forward derivative of the same
+    recursion in its virtual machine (mapaccum of the step, ca.jacobian): equal to 1e-9,
+    on a cyclic bench log at the truth."""
+    import casadi as ca
+
+    from cdhr_design.identification.cable_damping import _damping_step, _Response, _strain
+
+    mat = load("zylon_pbo")
+    bench = db.cyclic_bench(seed=5, amplitudes=(1e-3,), frequencies=(10.0,))[0]
+    t, strain = _strain(Log(path="bench", columns=bench.columns), 1.27, 50.0)
+    fixed = [mat.c2, mat.K3, mat.c3]
+    theta = np.array([mat.K1, 2e-3, 0.02 * mat.K1, 500.0, 3.0])   # K1, tau_d, k_h, beta, F0
+    force, jac = _Response(t, strain, fixed).evaluate(*theta)
+
+    dt = np.diff(t)
+    r = np.diff(strain) / dt
+    p = ca.MX.sym("p", 5)
+    xs = _damping_step().mapaccum("roll", dt.size)(ca.DM.zeros(3), ca.DM(r).T, ca.DM(dt).T,
+                                                   ca.vertcat(p[0], p[3]), ca.DM(fixed))
+    xs = ca.horzcat(ca.DM.zeros(3), xs)
+    rate = np.concatenate([[r[0]], 0.5 * (r[1:] + r[:-1]), [r[-1]]])
+    f = (p[4] + p[0] * xs[0, :] + p[2] * xs[2, :] + p[1] * p[0] * ca.DM(rate).T).T
+    ref = ca.Function("ref", [p], [f, ca.jacobian(f, p)])
+    f_ref, j_ref = (np.asarray(v) for v in ref(theta))
+    np.testing.assert_allclose(force, f_ref.ravel(), rtol=1e-12, atol=1e-9)
+    scale = np.abs(j_ref).max(axis=0)
+    np.testing.assert_allclose(jac / scale, j_ref / scale, rtol=0, atol=1e-9)
