@@ -112,17 +112,26 @@ def rest_state(system: System, q_guess) -> np.ndarray:
     return system.equilibrium(x0, None, free=free)
 
 
-def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
+def _independent_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     """The sections that depend on nothing else of the report: name -> (function,
     arguments).  Their results are plain data (picklable), so they can run in another
-    process while the control design runs in this one.  With the full spatial section
-    (the longest), the identification runs in this process instead (:func:`build_report`)."""
+    process while the control design runs in this one."""
     return {"power_balance": (_variant_tuple, (robot, 8 if fast else 64)),
-            **({"identification": (identification_runs, (fast,))}
-               if fast or not spatial_report(robot) else {}),
+            "identification": (identification_runs, (fast,)),
             "cable_damping": (cable_damping_runs, ()),
             "gripper": (gripper_run, (robot, fast)),
             **({"spatial": (spatial_run, (fast,))} if spatial_report(robot) else {})}
+
+
+def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
+    """Of :func:`_independent_sections`, those the second process runs: all of them, but
+    beside the full spatial section (the report's longest: 120 s, against 113 s for
+    everything in the main process) the spatial section alone, the others in the main
+    process after its own sections (:func:`build_report`)."""
+    every = _independent_sections(robot, fast)
+    if fast or "spatial" not in every:
+        return every
+    return {"spatial": every["spatial"]}
 
 
 def spatial_report(robot: Robot) -> bool:
@@ -178,8 +187,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     The sections that depend on nothing else (power balance, identification, cable
     damping, gripper, the spatial robot) run in a second process when two cores or more
     are available, while this one computes the models, the inner loops, the validation,
-    the trajectories and the pulleys (and, beside the full spatial section, the
-    identification: :func:`_side_sections`).
+    the trajectories and the pulleys (and, beside the full spatial section, the other
+    independent sections: :func:`_side_sections`).
 
     Parameters
     ----------
@@ -288,11 +297,9 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
         # here, last: without them the side sections took longer than these (measured,
         # --fast: 13 s here, 20 s there), with them the two processes are even
         pulleys = section("pulleys", (robot, fast), pulley_designs, robot, fast)
-        if "identification" not in side_keys:
-            # the full report's spatial section alone outlasts everything here (measured:
-            # 129 s there, 103 s here), so the identification runs here after the rest
-            results["identification"] = section("identification", (fast,),
-                                                identification_runs, fast)
+        for name, (fn, args) in _independent_sections(robot, fast).items():
+            if name not in side_keys:          # beside the full spatial section: here
+                results[name] = section(name, args, fn, *args)
         collect(wait=True)
     finally:
         if pool is not None:
