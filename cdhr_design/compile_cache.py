@@ -31,7 +31,7 @@ import casadi as ca
 from .errors import SolverError
 
 __all__ = ["CacheInfo", "CompileError", "cache_dir", "cache_info", "clear_cache",
-           "compiled", "have_compiler", "scratch_directory"]
+           "compiled", "compiled_if_possible", "have_compiler", "scratch_directory"]
 
 _SUFFIX = ".so"
 _MARKER = "CACHEDIR.TAG"  # the cache-directory tag of bford.info/cachedir, also our marker
@@ -130,6 +130,17 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
             os.replace(out, lib)
     return ca.external(name, str(lib))
 
+
+
+def compiled_if_possible(fun: ca.Function) -> ca.Function:
+    """:func:`compiled` of ``fun`` where a C compiler is and compiles it, else ``fun``
+    itself (the same numbers from CasADi's virtual machine, slower)."""
+    if not have_compiler():
+        return fun
+    try:
+        return compiled(fun)
+    except CompileError:            # a broken compiler: the virtual machine
+        return fun
 
 @contextmanager
 def scratch_directory() -> Iterator[Path]:

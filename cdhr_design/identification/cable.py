@@ -83,15 +83,9 @@ def _recursion_step() -> ca.Function:
     instructions, 3x faster with the same numbers to the last bit (measured on 6e4
     samples)."""
     if not _STEP:
-        from ..compile_cache import CompileError, compiled, have_compiler
+        from ..compile_cache import compiled_if_possible
 
-        step = _sensitivity_step()
-        if have_compiler():
-            try:
-                step = compiled(step)
-            except CompileError:            # a broken compiler: the virtual machine
-                pass
-        _STEP.append(step)
+        _STEP.append(compiled_if_possible(_sensitivity_step()))
     return _STEP[0]
 
 

@@ -107,15 +107,9 @@ def _recursion_step() -> ca.Function:
     every record, :func:`~cdhr_design.compile_cache.compiled`; as
     :func:`cdhr_design.identification.cable._recursion_step`)."""
     if not _STEP:
-        from ..compile_cache import CompileError, compiled, have_compiler
+        from ..compile_cache import compiled_if_possible
 
-        step = _sensitivity_step()
-        if have_compiler():
-            try:
-                step = compiled(step)
-            except CompileError:            # a broken compiler: the virtual machine
-                pass
-        _STEP.append(step)
+        _STEP.append(compiled_if_possible(_sensitivity_step()))
     return _STEP[0]
 
 

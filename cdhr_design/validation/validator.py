@@ -185,17 +185,27 @@ def _held_model(robot: Robot, opts):
     cable model, damping time and pulleys of ``opts``), built once per parameter set and
     options: a coupled linearisation asks for the rest state at every design pose."""
     key = fingerprint(robot) + repr((opts.cable, opts.cable_damping_time)).encode()
-    for j, (theta, torque) in sorted((opts.pulleys or {}).items()):
+    return _memo_model(_HELD, key + _pulley_key(opts.pulleys), lambda: robots.build(
+        robot, actuator="torque_mode", friction=False, cable=opts.cable,
+        cable_damping_time=opts.cable_damping_time, pulleys=opts.pulleys))
+
+
+def _pulley_key(pulleys: dict | None) -> bytes:
+    """Exact byte key of a pulley map (joint index -> (theta [rad], torque [N m]))."""
+    key = b""
+    for j, (theta, torque) in sorted((pulleys or {}).items()):
         key += f"|pulley{j}".encode() + np.asarray(theta, float).tobytes() + \
             np.asarray(torque, float).tobytes()
-    hit = _HELD.get(key)
+    return key
+
+
+def _memo_model(store: dict, key: bytes, build):
+    """``store[key]``, built by ``build()`` when missing (at most 9 models kept)."""
+    hit = store.get(key)
     if hit is None:
-        if len(_HELD) > 8:
-            _HELD.clear()
-        hit = _HELD[key] = robots.build(robot, actuator="torque_mode", friction=False,
-                                        cable=opts.cable,
-                                        cable_damping_time=opts.cable_damping_time,
-                                        pulleys=opts.pulleys)
+        if len(store) > 8:
+            store.clear()
+        hit = store[key] = build()
     return hit
 
 def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -283,14 +293,8 @@ def plant_model(plant: Robot, *, voltage_limit: bool, cable_damping_time: float,
         return robots.build(plant, **kw), None
     key = fingerprint(plant, skip=_MATERIAL) + repr((voltage_limit, kw["cable"],
                                                      bushing)).encode()
-    for j, (theta, torque) in sorted((pulleys or {}).items()):
-        key += f"|pulley{j}".encode() + np.asarray(theta, float).tobytes() + \
-            np.asarray(torque, float).tobytes()
-    hit = _MODELS.get(key)
-    if hit is None:
-        if len(_MODELS) > 8:
-            _MODELS.clear()
-        hit = _MODELS[key] = robots.build(plant, symbolic_cable=True, **kw)
+    hit = _memo_model(_MODELS, key + _pulley_key(pulleys),
+                      lambda: robots.build(plant, symbolic_cable=True, **kw))
     return hit, values
 
 _CONTROLLERS: dict[tuple, CascadeController] = {}
