@@ -320,16 +320,23 @@ def _eigenvectors(m: np.ndarray, lam: complex, eye: np.ndarray
     steps of inverse iteration with ``m - lam I`` shifted by a relative 1e-10 (so that the
     factor is not exactly singular)."""
     shift = lam + 1e-10 * max(abs(lam), 1.0)
-    lu = linalg.lu_factor(m - shift * eye, check_finite=False)
+    # LAPACK's zgetrf/zgetrs directly: what lu_factor and lu_solve call, without their
+    # argument handling (half the time of these small solves, measured)
+    lu, piv, info = _ZGETRF(m - shift * eye)
+    if info < 0:
+        raise ValueError(f"zgetrf: illegal argument {-info}")
     n = m.shape[0]
     out = []
     for trans in (0, 2):                 # (m - lam I) v = b; (m - lam I)^H w = b
         x = np.full(n, 1.0 / np.sqrt(n), complex)
         for _ in range(2):
-            x = linalg.lu_solve(lu, x, trans=trans, check_finite=False)
+            x, info = _ZGETRS(lu, piv, x, trans=trans)
             x /= np.linalg.norm(x)
         out.append(x)
     return out[0], out[1]
+
+
+_ZGETRF, _ZGETRS = linalg.lapack.get_lapack_funcs(("getrf", "getrs"), dtype=np.complex128)
 
 
 class ArmProblem:
