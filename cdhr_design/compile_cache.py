@@ -131,7 +131,6 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
     return ca.external(name, str(lib))
 
 
-
 def compiled_if_possible(fun: ca.Function) -> ca.Function:
     """:func:`compiled` of ``fun`` where a C compiler is and compiles it, else ``fun``
     itself (the same numbers from CasADi's virtual machine, slower)."""
@@ -141,6 +140,7 @@ def compiled_if_possible(fun: ca.Function) -> ca.Function:
         return compiled(fun)
     except CompileError:            # a broken compiler: the virtual machine
         return fun
+
 
 @contextmanager
 def scratch_directory() -> Iterator[Path]:

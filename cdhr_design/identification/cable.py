@@ -21,6 +21,8 @@ response). Parameters are normalised to length (strain = elongation / l).
 
 from __future__ import annotations
 
+from functools import cache
+
 import casadi as ca
 import numpy as np
 from scipy import stats
@@ -73,20 +75,16 @@ def _sensitivity_step() -> ca.Function:
     return ca.Function("cable_sens_step", [z, u, dt, P], [ca.vertcat(xn, ca.vec(sn))])
 
 
-_STEP: list = []
-
-
+@cache
 def _recursion_step() -> ca.Function:
     """:func:`_sensitivity_step`, compiled where a C compiler is (one small library for
     every record length, :func:`~cdhr_design.compile_cache.compiled`): the recursion over
     a record then calls compiled code per sample instead of the virtual machine's
     instructions, 3x faster with the same numbers to the last bit (measured on 6e4
     samples)."""
-    if not _STEP:
-        from ..compile_cache import compiled_if_possible
+    from ..compile_cache import compiled_if_possible
 
-        _STEP.append(compiled_if_possible(_sensitivity_step()))
-    return _STEP[0]
+    return compiled_if_possible(_sensitivity_step())
 
 
 class ResponseModel:

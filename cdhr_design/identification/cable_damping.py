@@ -35,6 +35,8 @@ K_1 tau_d).
 
 from __future__ import annotations
 
+from functools import cache
+
 import casadi as ca
 import numpy as np
 from scipy import signal, stats
@@ -99,18 +101,14 @@ def _sensitivity_step() -> ca.Function:
     return ca.Function("damping_sens_step", [w, r, dt, P, fixed], [ca.vertcat(xn, ca.vec(sn))])
 
 
-_STEP: list = []
-
-
+@cache
 def _recursion_step() -> ca.Function:
     """:func:`_sensitivity_step`, compiled where a C compiler is (one small library for
     every record, :func:`~cdhr_design.compile_cache.compiled`; as
     :func:`cdhr_design.identification.cable._recursion_step`)."""
-    if not _STEP:
-        from ..compile_cache import compiled_if_possible
+    from ..compile_cache import compiled_if_possible
 
-        _STEP.append(compiled_if_possible(_sensitivity_step()))
-    return _STEP[0]
+    return compiled_if_possible(_sensitivity_step())
 
 
 class _Response:

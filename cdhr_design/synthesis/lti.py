@@ -18,14 +18,23 @@ from scipy import linalg
 
 from ..errors import InputError
 
-__all__ = ["ramp_response_at", "ramp_response_matrices", "step_response_matrices",
-           "step_response_samples"]
+__all__ = ["ramp_response_at", "ramp_response_matrices", "siso_matrices",
+           "step_response_matrices", "step_response_samples"]
 
 _BLOCK = 128
 
 
-def _matrices(system) -> tuple[np.ndarray, ...]:
-    s = control.ss(system)
+def siso_matrices(system) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) as 2-D float arrays of a continuous-time single-input system
+    (a python-control StateSpace is read as it is, anything else converted by
+    ``control.ss``).
+
+    Raises
+    ------
+    InputError
+        If the system is discrete-time or has more than one input.
+    """
+    s = system if isinstance(system, control.StateSpace) else control.ss(system)
     if not s.isctime():
         raise InputError("a continuous-time system is required (dt = 0)")
     if s.ninputs != 1:
@@ -49,7 +58,7 @@ def step_response_samples(system, t: np.ndarray) -> np.ndarray:
     ndarray, shape (noutputs, N)
         The outputs (units of the system's outputs per unit input).
     """
-    return step_response_matrices(*_matrices(system), t)
+    return step_response_matrices(*siso_matrices(system), t)
 
 
 def step_response_matrices(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray,
@@ -106,7 +115,7 @@ def ramp_response_at(system, t_end: float, slope: float = 1.0) -> np.ndarray:
     -------
     ndarray, shape (noutputs,)
     """
-    return ramp_response_matrices(*_matrices(system), t_end, slope)
+    return ramp_response_matrices(*siso_matrices(system), t_end, slope)
 
 
 def ramp_response_matrices(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray,

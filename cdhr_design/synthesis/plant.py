@@ -23,6 +23,7 @@ Conventions that reproduce Table B.1a (found by reading the tables against each 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import control
 import numpy as np
@@ -93,38 +94,28 @@ def cable_plant(robot: Robot, joint: int) -> control.TransferFunction:
     return -control.ss2tf(control.ss(a, b[:, :1], c, d[:, :1]))
 
 
-#: (cable length [m], preload [N]) -> CasADi Function (K1, c2, K3, c3) -> (A, B, C, D)
-_CABLE_LINEAR: dict = {}
-
-
+@lru_cache(maxsize=16)
 def _cable_linearisation(length: float, preload: float):
     """The linearised cable pair of :func:`cable_plant` (held joint end, output dF) with
     the material K1, c2, K3, c3 symbolic: assembled and differentiated once per cable
-    geometry, evaluated per parameter set (the cable-parameter box of
+    geometry (at most 16 kept), evaluated per parameter set (the cable-parameter box of
     :mod:`.uncertainty` asks for 49 sets per joint).  Inputs are the nut's and the
     anchor's flows, in the order of the assembled system (input 0, the nut's, is the
     one :func:`cable_plant` reads, as ``System.linearize(...)[0, 0]`` does)."""
     import casadi as ca
 
-    key = (length, preload)
-    fun = _CABLE_LINEAR.get(key)
-    if fun is None:
-        mat = ca.SX.sym("material", 4)
-        pair = cab.cable_pair(1, length=length, preload=preload, K1=mat[0], c2=mat[1],
-                              K3=mat[2], c3=mat[3], kind="four_element")
-        sys_ = assemble("cable_pair", [pair, flow_source(1, name="nut"),
-                                       flow_source(1, name="anchor")],
-                        bonds=[("cables.actuator", "nut.port"), ("cables.joint", "anchor.port")])
-        y = ca.vec(sys_.outputs["cables.dF"])
-        zero_x, zero_u = ca.DM.zeros(sys_.nx), ca.DM.zeros(sys_.nu)
-        jac = [ca.jacobian(sys_.xdot, sys_.x), ca.jacobian(sys_.xdot, sys_.u),
-               ca.jacobian(y, sys_.x), ca.jacobian(y, sys_.u)]
-        at_zero = ca.substitute(jac, [sys_.x, sys_.u], [zero_x, zero_u])
-        fun = ca.Function("cable_pair_linear", [mat], at_zero)
-        if len(_CABLE_LINEAR) > 16:
-            _CABLE_LINEAR.clear()
-        _CABLE_LINEAR[key] = fun
-    return fun
+    mat = ca.SX.sym("material", 4)
+    pair = cab.cable_pair(1, length=length, preload=preload, K1=mat[0], c2=mat[1],
+                          K3=mat[2], c3=mat[3], kind="four_element")
+    sys_ = assemble("cable_pair", [pair, flow_source(1, name="nut"),
+                                   flow_source(1, name="anchor")],
+                    bonds=[("cables.actuator", "nut.port"), ("cables.joint", "anchor.port")])
+    y = ca.vec(sys_.outputs["cables.dF"])
+    jac = [ca.jacobian(sys_.xdot, sys_.x), ca.jacobian(sys_.xdot, sys_.u),
+           ca.jacobian(y, sys_.x), ca.jacobian(y, sys_.u)]
+    at_zero = ca.substitute(jac, [sys_.x, sys_.u],
+                            [ca.DM.zeros(sys_.nx), ca.DM.zeros(sys_.nu)])
+    return ca.Function("cable_pair_linear", [mat], at_zero)
 
 
 def actuator_plant(robot: Robot, joint: int, torque_unit: str = "permille"

@@ -11,12 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import control
 import numpy as np
 
 from ..params import Robot
 from ..results import Check, Result, Status
-from .lti import ramp_response_matrices, step_response_matrices
+from .lti import ramp_response_matrices, siso_matrices, step_response_matrices
 from .plant import joint_plants
 from .requirements import Requirements
 from .uncertainty import parameter_box
@@ -126,9 +125,7 @@ def step_metrics(system, t_final: float, settle: float = 0.02,
     value (or a final value of zero) has infinite rise and settling times; one still
     outside the band at ``t_final`` has an infinite settling time.
     """
-    s = control.ss(system)
-    mats = tuple(np.atleast_2d(np.asarray(m, float)) for m in (s.A, s.B, s.C, s.D))
-    return _step_metrics(mats, t_final, settle, points)
+    return _step_metrics(siso_matrices(system), t_final, settle, points)
 
 
 def _dc_gain(a, b, c, d) -> float:
@@ -174,19 +171,14 @@ def _step_metrics(mats, t_final: float, settle: float, points: int):
     return float(rise), settling, overshoot
 
 
-def _matrices(system) -> tuple[np.ndarray, ...]:
-    s = system if isinstance(system, control.StateSpace) else control.ss(system)
-    return tuple(np.atleast_2d(np.asarray(m, float)) for m in (s.A, s.B, s.C, s.D))
-
-
 def _loops(controller, plant):
     """The complementary sensitivity T = L / (1 + L) and the sensitivity S = 1 / (1 + L)
     of the loop L = plant x controller, as (A, B, C, D) arrays: python-control's
     ``series`` and ``feedback`` formulas (state ``[x_controller; x_plant]``), without
     building its system objects (the optimiser of :mod:`.arm` verifies thousands of
     loops)."""
-    ak, bk, ck, dk = _matrices(controller)
-    ag, bg, cg, dg = _matrices(plant)
+    ak, bk, ck, dk = siso_matrices(controller)
+    ag, bg, cg, dg = siso_matrices(plant)
     nk, ng = ak.shape[0], ag.shape[0]
     a1 = np.block([[ak, np.zeros((nk, ng))], [bg @ ck, ag]])
     b1 = np.concatenate((bk, bg @ dk), axis=0)

@@ -208,6 +208,7 @@ def _memo_model(store: dict, key: bytes, build):
         hit = store[key] = build()
     return hit
 
+
 def rest_state(system, robot: Robot, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Static state at joint angles ``q0`` [rad] under gravity, with the motor torques
     [N m] that hold it (cable strains, motor currents and the drivers' integrators solved;
