@@ -156,9 +156,10 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     parameters : values of the system's symbolic parameters (``system.parameters``, e.g.
         :func:`~cdhr_design.models.robots.build` with ``symbolic_cable``)
     compile_c : compile with the system's C compiler: the plant's Rosenbrock step once
-        per model (:func:`~.rosenbrock.rosenbrock_step`, shared by every controller and
-        design of that model: about 3 s of gcc for the six-joint model) and the control law
-        with the measurements apart (small); runs are then several times faster.  The
+        per model (:func:`~.rosenbrock.rosenbrock_step`, shared by every controller,
+        design and step size of that model: 3.6 s of gcc for the six-joint model) and the
+        control law with the measurements apart (small); runs are then several times
+        faster.  The
         libraries are kept in the user's compile cache (:mod:`cdhr_design.compile_cache`)
         for later runs and other processes
 

@@ -73,3 +73,40 @@ def test_bad_step_arguments(rig):
     s, _ = rig
     with pytest.raises(ValueError, match="substeps a positive integer"):
         rosenbrock_step(s, 0.005, 0)
+
+
+def test_compiled_step_equals_the_flat_step_and_serves_every_step_size(tmp_path,
+                                                                         monkeypatch):
+    """The compiled step (model with Jacobian, factorisation, model alone and
+    substitutions as four C functions, the step size an input) gives the flat SX step of
+    the virtual machine to round-off, on the validator's rig model (Karnopp friction,
+    symbolic cable material) at 3 and 12 steps per period -- from one library."""
+    from cdhr_design import compile_cache as cc
+    from cdhr_design.params import load_robot
+    from cdhr_design.validation.validator import plant_model
+    from cdhr_design.validation.validator import rest_state as held_rest
+
+    if not cc.have_compiler():
+        pytest.skip("no C compiler")
+    from cdhr_design.simulation import rosenbrock
+
+    monkeypatch.setenv("CDHR_CACHE_DIR", str(tmp_path / "cache"))
+    # the model is shared with other tests (the validator's memo): its steps are not
+    monkeypatch.setattr(rosenbrock, "_STEPS", {})
+    monkeypatch.setattr(rosenbrock, "_INCREMENTS", {})
+    robot = load_robot("two_link_rig")
+    system, pv = plant_model(robot, voltage_limit=True, cable_damping_time=0.02,
+                             pulleys=None)
+    x0, _ = held_rest(system, robot, np.array([0.0, 0.3]))
+    rng = np.random.default_rng(3)
+    n = 64
+    xs = x0[:, None] * (1.0 + 1e-3 * rng.standard_normal((system.nx, n)))
+    us = rng.uniform(-0.5, 0.5, (system.nu, n))
+    ps = np.tile(np.asarray(pv)[:, None], (1, n))
+    for substeps in (3, 12):
+        flat = rosenbrock_step(system, 0.005, substeps).map(n)(xs, us, ps)
+        comp = rosenbrock_step(system, 0.005, substeps, compile_c=True).map(n)(xs, us, ps)
+        assert np.abs(np.asarray(flat[0]) - xs).max() > 1e-9        # the states moved
+        for a, b in zip(flat, comp, strict=True):
+            np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-12, atol=1e-15)
+    assert cc.cache_info().entries == 1
