@@ -5,8 +5,9 @@ steps of a linearly implicit Rosenbrock method: the Jacobian of the model is eva
 once per step, the stage equations are linear, and everything -- model, Jacobian,
 factorisation, stages -- is a single flat SX function (compiled: four C functions,
 :func:`_compiled_increment`).  No adaptive step control and no restart: the cost per
-control period is fixed, which is what makes thousands of closed-loop runs affordable (CVODES restarts at every sample instant, where the held
-input changes, and then creeps up from a tiny first step).
+control period is fixed, which is what makes thousands of closed-loop runs affordable
+(CVODES restarts at every sample instant, where the held input changes, and then creeps
+up from a tiny first step).
 
 The method is RODAS3 (Sandu, Verwer, Blom, Spee, Carmichael, Potra, "Benchmarking stiff
 ODE solvers for atmospheric chemistry problems II: Rosenbrock solvers", Atmospheric
