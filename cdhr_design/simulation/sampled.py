@@ -26,6 +26,7 @@ import numpy as np
 from ..compile_cache import compiled
 from ..models.system import System
 from ..results import Result, Status
+from .arrays import call
 from .rosenbrock import rosenbrock_step
 from .simulate import (
     SimulationError,
@@ -211,9 +212,9 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         n = int(b - a)
         runner = runners.get(n) or runners.setdefault(n, period.mapaccum(n))
-        s_hist, o_hist = runner(states[a], sw[:, a:b])
-        states[a + 1:b + 1] = np.asarray(s_hist).T
-        outs[a:b] = np.asarray(o_hist).T
+        s_hist, o_hist = call(runner, states[a], sw[:, a:b])
+        states[a + 1:b + 1] = s_hist.T
+        outs[a:b] = o_hist.T
         if not np.all(np.isfinite(states[b])):
             raise SimulationError(f"rodas3: state not finite in [{a * dt:.4g}, {b * dt:.4g}] s "
                                   "(the loop diverged)", status="not_finite")
@@ -227,5 +228,5 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
     names = [n for n in system.outputs if not n.endswith((".effort", ".flow"))] \
         if outputs is None else list(outputs)
     res = make_result(system, t, xs, us, qs, names, "rodas3", rate, wall,
-                      parameters=pv if n_p else None)
+                      parameters=pv if n_p else None, compile_c=compile_c)
     return SampledRun(result=res, logs=outs[:, nu + 2:], z_final=states[-1, nx:])

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..models.system import System
 from ..results import Result, Status
+from .arrays import call
 from .errors import SimulationError, SimulationInputError
 
 __all__ = ["METHODS", "Controller", "SimulationError", "SimulationInputError",
@@ -267,10 +268,12 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
 
 def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
                 qs: np.ndarray, names: Sequence[str], method: str, rate: float,
-                wall: float, parameters: np.ndarray | None = None) -> SimulationResult:
+                wall: float, parameters: np.ndarray | None = None,
+                compile_c: bool = False) -> SimulationResult:
     """A :class:`SimulationResult` from the state and input histories and the per-sample
     (supplied, dissipated) energies ``qs`` [J]: evaluates the outputs ``names`` and the
-    stored energy (with the values ``parameters`` of a system's symbolic parameters).
+    stored energy (with the values ``parameters`` of a system's symbolic parameters),
+    compiled with ``compile_c`` (:func:`~cdhr_design.compile_cache.compiled_if_possible`).
 
     Raises
     ------
@@ -283,30 +286,54 @@ def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
         raise SimulationError(f"{method}: state not finite at t = {t[bad]:.4g} s",
                               status="not_finite")
     params = system.parameters
-    if params is None:
-        yfun = system.output_function(list(names))
-        hfun = system.energy_function
-        pin: list = []
-    else:
-        if parameters is None:
-            raise SimulationInputError(f"system {system.name!r} has symbolic parameters: "
-                                       "give their values")
-        expr = ca.vertcat(*[ca.vec(system.outputs[n]) for n in names])
-        yfun = ca.Function("y", [system.x, system.u, params], [expr])
-        hfun = ca.Function("H", [system.x, params], [system.energy])
-        pin = [np.asarray(parameters, float)]
-    ymat = np.asarray(yfun.map(steps + 1)(xs.T, us.T, *pin)).T
+    if params is not None and parameters is None:
+        raise SimulationInputError(f"system {system.name!r} has symbolic parameters: "
+                                   "give their values")
+    pin = [] if params is None else [np.asarray(parameters, float)]
+    ymap, hmap = _output_maps(system, tuple(names), steps + 1, bool(compile_c))
+    ymat = call(ymap, xs.T, us.T, *pin)[0].T
     recorded, col = {}, 0
     for n in names:
         k = int(system.outputs[n].numel())
         recorded[n] = ymat[:, col:col + k]
         col += k
-    energy = np.asarray(hfun.map(steps + 1)(xs.T, *pin)).ravel()
+    energy = call(hmap, xs.T, *pin)[0].ravel()
     return SimulationResult(system_name=system.name, t=t, x=xs, u=us, outputs=recorded,
                             state_names=system.state_names, input_names=system.input_names,
                             method=method, rate=rate, wall_time=wall, energy=energy,
                             supplied_energy=np.concatenate([[0.0], np.cumsum(qs[:, 0])]),
                             dissipated_energy=np.concatenate([[0.0], np.cumsum(qs[:, 1])]))
+
+
+#: the output and energy maps per (system, outputs, samples, compiled): a sweep's runs of
+#: one model (its cable material symbolic) build them once
+_OUTPUT_MAPS: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
+
+
+def _output_maps(system: System, names: tuple[str, ...], samples: int, compile_c: bool):
+    key = (id(system), names, samples, compile_c)
+    hit = _OUTPUT_MAPS.get(key)
+    if hit is not None and hit[0] is system:
+        return hit[1], hit[2]
+    params = system.parameters
+    if params is None:
+        yfun, hfun = system.output_function(list(names)), system.energy_function
+    else:
+        expr = ca.vertcat(*[ca.vec(system.outputs[n]) for n in names]) if names \
+            else ca.SX(0, 1)
+        yfun = ca.Function("outputs", [system.x, system.u, params], [expr])
+        hfun = ca.Function("energy", [system.x, params], [system.energy])
+    if compile_c:
+        from ..compile_cache import compiled_if_possible
+
+        yfun, hfun = compiled_if_possible(yfun), compiled_if_possible(hfun)
+    if len(_OUTPUT_MAPS) > 32:
+        _OUTPUT_MAPS.clear()
+    # the parameters, if any, are one column for every sample (not repeated)
+    one = params is not None
+    _OUTPUT_MAPS[key] = (system, yfun.map("outputs", "serial", samples, [2] if one else [], []),
+                         hfun.map("energy", "serial", samples, [1] if one else [], []))
+    return _OUTPUT_MAPS[key][1], _OUTPUT_MAPS[key][2]
 
 
 def measurement_function(system: System, names: Sequence[str], symbolic: bool = False):
