@@ -289,15 +289,17 @@ class ArmDesign(Result):
             "time_s": self.time_s}
 
 
-def _eig_pairs(m: np.ndarray, dt: float, vectors: bool = True):
+def _eig_pairs(m: np.ndarray, dt: float, vectors: bool = True, lam=None):
     """Eigenvalues of a discrete closed-loop matrix and the constrained ones: the N_PAIRS
     least damped oscillatory ones (Im > 0) and the N_REAL largest real ones; with
     ``vectors`` also their right and left eigenvectors (columns of ``vr``, ``wl``: ``m v =
     lambda v``, ``w^H m = lambda w^H``, one column per constrained eigenvalue, in the
     order osc then real), by inverse iteration on ``m - lambda I`` (one LU per
     eigenvalue: a fraction of a full decomposition with vectors, whose cost is in the
-    vectors of the modes no constraint reads)."""
-    lam = linalg.eigvals(m, check_finite=False)
+    vectors of the modes no constraint reads).  ``lam``: the eigenvalues of ``m`` if
+    already computed."""
+    if lam is None:
+        lam = linalg.eigvals(m, check_finite=False)
     zeta, s = _damping(lam, dt)
     osc = np.flatnonzero(lam.imag > 1e-9)
     osc = osc[np.argsort(zeta[osc])][:N_PAIRS]
@@ -379,6 +381,9 @@ class ArmProblem:
         self.width = np.maximum(np.abs(self.theta0), 1e-3)
         self.width[:, :2 * structure.n_blocks] = 1.0          # log-poles: absolute
         self._cache = {}
+        #: the closed-loop eigenvalues at the last x (SLSQP asks for the constraints and
+        #: then their Jacobian at the same x: the Jacobian reuses them)
+        self._eigs: tuple[bytes, list] = (b"", [])
 
     def theta(self, x):
         """Controller parameters per joint at the optimiser's variable ``x``."""
@@ -422,11 +427,17 @@ class ArmProblem:
         djac = self._disc_jac(th) if grad else None
         o = self.st.order
         vals, grads = [], []
+        here = x.tobytes()
+        known = self._eigs[1] if self._eigs[0] == here else None
+        eigs = []
         for (phi, gamma, h), model in zip(self.blocks, self.models, strict=True):
             for k, target in ((1.0, self.zmin), (self.kscale, 0.0)):
                 inner = [(a, b, k * c, k * d) for a, b, c, d in disc]
                 mat = model.closed_loop(inner)
-                lam, wl, vr, zeta, s, osc, real = _eig_pairs(mat, self.dt, vectors=grad)
+                lam, wl, vr, zeta, s, osc, real = _eig_pairs(
+                    mat, self.dt, vectors=grad,
+                    lam=None if known is None else known[len(eigs)])
+                eigs.append(lam)
                 ns = phi.shape[0]
                 osc_set = set(int(i) for i in osc)
                 for col, idx in enumerate([int(i) for i in osc] + [int(i) for i in real]):
@@ -463,6 +474,7 @@ class ArmProblem:
                     vals.append(1.0)
                     if grad:
                         grads.append(np.zeros(x.size))
+        self._eigs = (here, eigs)
         return np.array(vals), (np.array(grads) if grad else None)
 
     # -- Table 3.1 constraints --------------------------------------------------------
