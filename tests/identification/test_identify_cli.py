@@ -15,10 +15,28 @@ from cdhr_design.identification import bench
 from cdhr_design.identification.logs import write_log
 
 
-def _run(*args):
+def _process(*args):
+    """The command as its own process: (exit code, stdout, stderr)."""
     proc = subprocess.run([sys.executable, "-m", "cdhr_design.cli", *args],
                           capture_output=True, text=True)
     return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.fixture
+def run(capsys):
+    """The command in this process, as the console script calls it (``main``; argparse's
+    exit read as the exit code): (exit code, stdout, stderr) -- a second of interpreter
+    start and imports less than :func:`_process` per call."""
+    def call(*args):
+        capsys.readouterr()
+        try:
+            rc = main(list(args))
+        except SystemExit as exc:
+            rc = exc.code
+        out, err = capsys.readouterr()
+        return rc, out, err
+
+    return call
 
 
 @pytest.fixture(scope="module")
@@ -48,13 +66,14 @@ def test_simulate_and_identify_harmonic(tmp_path, capsys):
     assert out.stat().st_size > 0 and png.stat().st_size > 0
 
 
-def test_column_mapping(tmp_path, harmonic_csv):
+def test_column_mapping(tmp_path, harmonic_csv, run):
     text = harmonic_csv.read_text().replace("speed_rad_s", "omega [rad/s]", 1)
     log = tmp_path / "renamed.csv"
     log.write_text(text)
-    rc, _out, err = _run("identify", "harmonic", str(log))
-    assert rc != 0 and "speed_rad_s" in err and "--column" in err
-    rc, out, err = _run("identify", "harmonic", str(log), "--column",
+    rc, _out, err = _process("identify", "harmonic", str(log))      # the real command
+    assert rc == 2 and "speed_rad_s" in err and "--column" in err
+    assert len(err.strip().splitlines()) == 1, err
+    rc, out, err = run("identify", "harmonic", str(log), "--column",
                         "speed_rad_s=omega [rad/s]")
     assert rc == 0, err
     assert "alpha" in out
@@ -93,11 +112,11 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_bad_logs_one_line_and_nothing_written(tmp_path, harmonic_csv, case):
+def test_bad_logs_one_line_and_nothing_written(tmp_path, harmonic_csv, case, run):
     edit, words = CASES[case]
     path = _bad(tmp_path, harmonic_csv, edit)
     out, js, png = tmp_path / "o.toml", tmp_path / "o.json", tmp_path / "o.png"
-    rc, _stdout, err = _run("identify", "harmonic", str(path), "--out", str(out),
+    rc, _stdout, err = run("identify", "harmonic", str(path), "--out", str(out),
                             "--json", str(js), "--plot", str(png))
     assert rc != 0
     lines = err.strip().splitlines()
@@ -108,23 +127,23 @@ def test_bad_logs_one_line_and_nothing_written(tmp_path, harmonic_csv, case):
     assert not out.exists() and not js.exists() and not png.exists()
 
 
-def test_bushing_motion_in_one_direction_is_refused(tmp_path):
+def test_bushing_motion_in_one_direction_is_refused(tmp_path, run):
     b = bench.bushing_bench(seed=1, setpoints=(0.9,))
     path = tmp_path / "one_way.csv"
     write_log(path, b.columns)
-    rc, _out, err = _run("identify", "bushing", str(path))
+    rc, _out, err = run("identify", "bushing", str(path))
     assert rc != 0
     assert "cannot be identified" in err and "cable1.a2" in err and str(path) in err
 
 
-def test_cable_needs_lengths_and_identifies(tmp_path, capsys):
+def test_cable_needs_lengths_and_identifies(tmp_path, capsys, run):
     logs = bench.cable_bench(seed=3, lengths=(1.27, 1.65), hold=60.0)
     paths = []
     for i, b in enumerate(logs):
         p = tmp_path / f"c{i}.csv"
         write_log(p, b.columns)
         paths.append(str(p))
-    rc, _out, err = _run("identify", "cable", *paths)
+    rc, _out, err = run("identify", "cable", *paths)
     assert rc != 0 and "--length" in err
     assert main(["identify", "cable", *paths, "--length", "1.27", "1.65"]) == 0
     assert "e%" in capsys.readouterr().out
