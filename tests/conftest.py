@@ -64,28 +64,32 @@ GROUPS = {
 #: files whose tests are independent of each other and long: one group per test
 PER_TEST = ("tests/studies/test_studies.py",)
 
-#: approximate cost of the longest groups [s, CI machine], to queue them first
+#: cost of the longest groups [s of the two workers' time, measured 2026-12-18 on a
+#: 2-core machine, --durations=0], to queue them first
 WEIGHTS = {
-    "tests/validation/test_arm_design.py": 300,
-    "designs": 230,
-    "tests/studies/test_ch5_spatial_robot.py": 120,
-    "tests/trajectory/test_ocp.py": 110,
-    "tests/trajectory/test_scenario_3d.py": 60,
-    "tests/studies/test_ch5_gear_joint.py": 35,
-    "tests/report/test_spatial_section.py": 30,
-    "rig-design": 90,
-    "tests/cli/test_cli.py": 80,
-    "tests/identification/test_identify_cli.py": 55,
-    "tests/identification/test_cable_damping.py": 55,
-    "tests/identification/test_identification.py": 50,
-    "tests/cli/test_synth_cli.py": 45,
-    "tests/models/test_flory.py": 35,
-    "tests/studies/test_studies.py::test_ch4_pulley_in_the_loop": 30,
-    "tests/validation/test_robustness.py": 30,
-    "tests/studies/test_studies.py::test_ch4_pulley_acceptance": 18,
-    "tests/models/test_multibody.py": 15,
-    "tests/pulley/test_study.py": 15,
-    "tests/cli/test_plan_cli.py": 12,
+    "tests/validation/test_arm_design.py": 50,
+    "tests/trajectory/test_ocp.py": 41,
+    "designs": 40,
+    "tests/cli/test_cli.py": 28,
+    "rig-design": 22,
+    "tests/studies/test_ch5_spatial_robot.py": 17,
+    "tests/cli/test_synth_cli.py": 16,
+    "tests/identification/test_identification.py": 15,
+    "tests/trajectory/test_ik.py": 14,
+    "tests/models/test_multibody.py": 14,
+    "tests/trajectory/test_scenario_3d.py": 11,
+    "tests/models/test_flory.py": 11,
+    "tests/validation/test_robustness.py": 11,
+    "tests/identification/test_identify_cli.py": 9,
+    "tests/synthesis/test_hinf.py": 8,
+    "tests/studies/test_studies.py::test_ch4_pulley_in_the_loop": 8,
+    "tests/plotting/test_backend.py": 8,
+    "tests/cli/test_plan_cli.py": 7,
+    "tests/studies/test_studies.py::test_ch4_pulley_acceptance": 7,
+    "tests/report/test_spatial_section.py": 7,
+    "tests/identification/test_cable_damping.py": 7,
+    "tests/pulley/test_study.py": 6,
+    "tests/pulley/test_design.py": 6,
 }
 
 
