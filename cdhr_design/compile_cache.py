@@ -21,8 +21,6 @@ import shlex
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +29,7 @@ import casadi as ca
 from .errors import SolverError
 
 __all__ = ["CacheInfo", "CompileError", "cache_dir", "cache_info", "clear_cache",
-           "compiled", "compiled_if_possible", "have_compiler", "scratch_directory"]
+           "compiled", "compiled_if_possible", "have_compiler"]
 
 _SUFFIX = ".so"
 _MARKER = "CACHEDIR.TAG"  # the cache-directory tag of bford.info/cachedir, also our marker
@@ -84,7 +82,8 @@ def _ensure_dir() -> Path:
     return path
 
 
-def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function:
+def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",),
+             jacobian: bool = False) -> ca.Function:
     """The compiled equivalent of ``fun`` (same inputs, outputs and sparsity).
 
     Parameters
@@ -94,6 +93,11 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
         ``mapaccum``; not plugins such as CVODES).
     flags : tuple of str
         Compiler optimisation flags; part of the cache key.
+    jacobian : bool
+        Also compile ``fun.jacobian()`` into the library (as ``jac_<name>``, where
+        ``casadi.external`` finds it): derivatives of the loaded function are then the
+        compiled Jacobian's, not CasADi's finite differences (an integrator's Newton
+        matrix, e.g.).
 
     Returns
     -------
@@ -109,6 +113,8 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",)) -> ca.Function
     name = fun.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fun)
+    if jacobian:
+        gen.add(fun.jacobian())
     source = gen.dump()
     cmd = [*_compiler(), *flags, "-fPIC", "-shared"]
     key = hashlib.sha256("\0".join([ca.__version__, " ".join(cmd), source]).encode())
@@ -140,25 +146,6 @@ def compiled_if_possible(fun: ca.Function) -> ca.Function:
         return compiled(fun)
     except CompileError:            # a broken compiler: the virtual machine
         return fun
-
-
-@contextmanager
-def scratch_directory() -> Iterator[Path]:
-    """Run the body in a temporary working directory inside the cache, removed after.
-
-    For CasADi's own JIT (``{"jit": True, "compiler": "shell"}``, which the integrator
-    plugins need and :func:`compiled` cannot serve), whose ``jit_tmp*.c`` sources land in
-    the current directory: the library is loaded before the directory goes.  Changes the
-    process's working directory meanwhile (not for use from several threads).
-    """
-    root = _ensure_dir()
-    old = os.getcwd()
-    with tempfile.TemporaryDirectory(prefix=".build-", dir=root) as tmp:
-        os.chdir(tmp)
-        try:
-            yield Path(tmp)
-        finally:
-            os.chdir(old)
 
 
 def cache_info() -> CacheInfo:

@@ -72,17 +72,26 @@ def test_cache_command(cache, capsys) -> None:
     assert cc.cache_info().entries == 0
 
 
-def test_casadi_jit_of_an_integrator_leaves_nothing_in_the_working_directory(cache) -> None:
-    """simulate(compile_c=True) uses CasADi's own JIT (CVODES cannot be code-generated):
-    its jit_tmp*.c sources go to a scratch directory, not the user's."""
+def test_compiled_integrator_model_is_one_library_and_the_same_numbers(cache) -> None:
+    """simulate(compile_c=True) with CVODES: the model and its Jacobian compiled once into
+    the cache (not CasADi's JIT, which wrote jit_tmp*.c into the working directory), one
+    library for every segment length of constant input, and the numbers of the virtual
+    machine to the last bit."""
     from cdhr_design.models import robots
     from cdhr_design.simulation import simulate
 
     sys_ = robots.build("two_link_rig", cable="spring", actuator="dc_motor_reduced",
                         friction=False)
-    res_c = simulate(sys_, 0.02, inputs=lambda t: [1.0, 0.0], compile_c=True)
-    res = simulate(sys_, 0.02, inputs=lambda t: [1.0, 0.0])
-    np.testing.assert_allclose(res_c.x[-1], res.x[-1], rtol=1e-6, atol=1e-9)
+
+    def volts(t):                  # segments of 4 and 6 samples: two integrators
+        return [1.0, 0.0] if t < 0.02 else [0.5, -0.5]
+
+    res_c = simulate(sys_, 0.05, inputs=volts, compile_c=True)
+    res = simulate(sys_, 0.05, inputs=volts)
+    assert np.abs(res.x[-1] - res.x[0]).max() > 1e-6                 # it moved
+    np.testing.assert_array_equal(res_c.x, res.x)
+    np.testing.assert_array_equal(res_c.dissipated_energy, res.dissipated_energy)
+    assert cc.cache_info().entries == 1
     assert list((cache / "work").iterdir()) == []
     assert not list((cache / "cache").glob(".build-*"))
 

@@ -192,10 +192,11 @@ def simulate(system: System, t_final: float, *, x0=None, inputs=None,
     outputs : sequence of str, optional
         Outputs to record (default: all signals of the system).
     compile_c : bool
-        Generate and compile C code for the integrator (CasADi JIT through the system's
-        C compiler): about 3 s of compilation per distinct segment length of constant
-        input (cached for repeated runs), two to three times faster integration (CasADi
-        integrators only).
+        ``cvodes``/``idas``: compile the model with its Jacobian
+        (:func:`~cdhr_design.compile_cache.compiled`, once per model, kept in the compile
+        cache and shared by every integrator of the model, one per segment length): the
+        same numbers, the integration about 3x faster (the spatial robot's 245 s OCP
+        replay: 4.4 s of gcc, then 4.2 s of integration against 12.7 s).
     progress : callable, optional
         Called with the fraction done (0..1) about every 5 %.
     substeps : int
@@ -379,26 +380,42 @@ def _integrator(system: System, dt: float, method: str, rtol: float, atol: float
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is system:
         return hit[1]
-    dae = {"x": system.x, "p": system.u, "ode": system.xdot,
-           "quad": ca.vertcat(system.supplied, system.dissipation)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 50000}
-    if compile_c:
-        # the sources and objects go to a scratch directory removed after loading
-        # (scratch_directory below), so CasADi must not try to remove them later
-        opts.update(jit=True, compiler="shell", jit_cleanup=False,
-                    jit_options={"flags": ["-O2"], "cleanup": False})
     tout = dt * np.arange(1, steps + 1) if steps > 1 else dt
     if compile_c:
-        from ..compile_cache import scratch_directory
-
-        with scratch_directory():           # CasADi's JIT writes its sources to the cwd
-            fun = ca.integrator("F", method, dae, 0.0, tout, opts)
+        # the model and its Jacobian compiled once per model and kept in the compile
+        # cache: every integrator of the model (one per segment length) calls the library
+        model = _compiled_model(system)
+        x, p = ca.MX.sym("x", system.nx), ca.MX.sym("p", system.nu)
+        out = model(x, p)
+        dae = {"x": x, "p": p, "ode": out[:system.nx], "quad": out[system.nx:]}
     else:
-        fun = ca.integrator("F", method, dae, 0.0, tout, opts)
+        dae = {"x": system.x, "p": system.u, "ode": system.xdot,
+               "quad": ca.vertcat(system.supplied, system.dissipation)}
+    fun = ca.integrator("F", method, dae, 0.0, tout, opts)
     if len(_CACHE) > 256:
         _CACHE.clear()
     _CACHE[key] = (system, fun)
     return fun
+
+
+#: compiled right-hand side (with the supplied and dissipated power) and its Jacobian
+#: per system
+_MODELS: dict[int, tuple[System, ca.Function]] = {}
+
+
+def _compiled_model(system: System) -> ca.Function:
+    hit = _MODELS.get(id(system))
+    if hit is not None and hit[0] is system:
+        return hit[1]
+    from ..compile_cache import compiled
+
+    fun = ca.Function("ode_power", [system.x, system.u],
+                      [ca.vertcat(system.xdot, system.supplied, system.dissipation)])
+    if len(_MODELS) > 32:
+        _MODELS.clear()
+    _MODELS[id(system)] = (system, compiled(fun, jacobian=True))
+    return _MODELS[id(system)][1]
 
 
 def _segments(us: np.ndarray) -> list[tuple[int, int]]:

@@ -237,10 +237,13 @@ def execute_open_loop(system: System, t_final: float, rate: float, x0, inputs, e
     """Simulate ``inputs(t)`` [V] open loop for ``t_final`` [s], sampled and recorded at
     ``rate`` [Hz] from ``x0``, and measure the end-effector deviation from ``ee_ref(t)``
     [m] (world frame: the model's end effector moved by the 4x4 ``base``)."""
+    from ...compile_cache import have_compiler
     from ...simulation import simulate
 
+    # compiled where a compiler is (the same numbers, the integration 3x faster)
     sim = simulate(system, t_final, x0=x0, inputs=inputs, rate=rate,
-                   outputs=["chain.ee", "chain.q"], rtol=1e-8, atol=1e-10)
+                   outputs=["chain.ee", "chain.q"], rtol=1e-8, atol=1e-10,
+                   compile_c=have_compiler())
     ee = sim.output("chain.ee") @ np.asarray(base)[:3, :3].T + np.asarray(base)[:3, 3]
     ref = ee_ref(sim.t)
     dev = np.linalg.norm(ee - ref, axis=1)
