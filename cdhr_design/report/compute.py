@@ -125,13 +125,15 @@ def _independent_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
 
 def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     """Of :func:`_independent_sections`, those the second process runs: all of them, but
-    beside the full spatial section (the report's longest: 120 s, against 113 s for
-    everything in the main process) the spatial section alone, the others in the main
-    process after its own sections (:func:`build_report`)."""
+    beside the full spatial section (the report's longest) only the spatial section, the
+    gripper and the cable damping, the others in the main process after its own sections
+    (:func:`build_report`).  Measured 2026-12-18 (2 cores): the main process's own
+    sections 78 s, power balance 0.7 and identification 5.1 s there; spatial 81 s, gripper
+    1.3 and cable damping 0.7 s here."""
     every = _independent_sections(robot, fast)
     if fast or "spatial" not in every:
         return every
-    return {"spatial": every["spatial"]}
+    return {name: every[name] for name in ("spatial", "gripper", "cable_damping")}
 
 
 def spatial_report(robot: Robot) -> bool:
