@@ -232,6 +232,13 @@ class OcpResult(Result):
         return text
 
 
+#: simulated time [s] from which an open-loop run is compiled: the model's gcc time
+#: against the integration it saves (measured: the six-joint arm 2.1 s of gcc, its
+#: integration 20 -> 7 ms per simulated second; the spatial robot 4.4 s, 52 -> 17 ms;
+#: the quick report's 5 s windows are not worth it, its cold run 20.8 -> 22.8 s)
+COMPILE_FROM_S = 60.0
+
+
 def execute_open_loop(system: System, t_final: float, rate: float, x0, inputs, ee_ref,
                       base) -> Resimulation:
     """Simulate ``inputs(t)`` [V] open loop for ``t_final`` [s], sampled and recorded at
@@ -240,10 +247,11 @@ def execute_open_loop(system: System, t_final: float, rate: float, x0, inputs, e
     from ...compile_cache import have_compiler
     from ...simulation import simulate
 
-    # compiled where a compiler is (the same numbers, the integration 3x faster)
+    # compiled where a compiler is and the run is long enough to repay the compilation
+    # (the same numbers, the integration 3x faster)
     sim = simulate(system, t_final, x0=x0, inputs=inputs, rate=rate,
                    outputs=["chain.ee", "chain.q"], rtol=1e-8, atol=1e-10,
-                   compile_c=have_compiler())
+                   compile_c=have_compiler() and t_final >= COMPILE_FROM_S)
     ee = sim.output("chain.ee") @ np.asarray(base)[:3, :3].T + np.asarray(base)[:3, 3]
     ref = ee_ref(sim.t)
     dev = np.linalg.norm(ee - ref, axis=1)
