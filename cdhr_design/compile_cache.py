@@ -95,9 +95,9 @@ def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O1",),
         Compiler optimisation flags; part of the cache key.
     jacobian : bool
         Also compile ``fun.jacobian()`` into the library (as ``jac_<name>``, where
-        ``casadi.external`` finds it): derivatives of the loaded function are then the
-        compiled Jacobian's, not CasADi's finite differences (an integrator's Newton
-        matrix, e.g.).
+        ``casadi.external`` finds it): the loaded function then has compiled
+        derivatives, which a library without them lacks (an integrator's Newton matrix,
+        e.g.).
 
     Returns
     -------

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..models.system import System
 from .errors import SimulationInputError
+from .memo import ModelMemo
 
 
 @dataclass(frozen=True)
@@ -214,20 +215,15 @@ def rosenbrock_step(system: System, dt: float, substeps: int = 5, *,
     if not (dt > 0 and int(substeps) == substeps and substeps >= 1):
         raise SimulationInputError(f"rosenbrock_step: dt must be > 0 and substeps a positive "
                                    f"integer, got dt={dt!r}, substeps={substeps!r}")
-    key = (id(system), float(dt), int(substeps), tableau, bool(quadratures), bool(compile_c))
-    hit = _STEPS.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1]
-    step = _build_step(system, dt, substeps, tableau, quadratures, bool(compile_c))
-    if len(_STEPS) > 32:
-        _STEPS.clear()
-    _STEPS[key] = (system, step)
-    return step
+    return _STEPS.get((system,), (float(dt), int(substeps), tableau, bool(quadratures),
+                                  bool(compile_c)),
+                      lambda: _build_step(system, dt, substeps, tableau, quadratures,
+                                          bool(compile_c)))
 
 
 #: built steps per (system, dt, substeps, tableau, quadratures): the validator, the
 #: linearised closed loop and a sweep's replays of one model share one symbolic step
-_STEPS: dict[tuple, tuple[System, ca.Function]] = {}
+_STEPS = ModelMemo(32)
 
 
 def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTableau,
@@ -244,14 +240,9 @@ def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTab
     pin = [] if params is None else [params]
     h = float(dt) / int(substeps)
     if compile_c:                   # the compiled step called substeps times (MX calls)
-        key = (id(system), tableau, quadratures)
-        hit = _INCREMENTS.get(key)
-        if hit is None or hit[0] is not system:
-            if len(_INCREMENTS) > 32:
-                _INCREMENTS.clear()
-            hit = _INCREMENTS[key] = (system, _compiled_increment(rhs, z, system.u, pin,
-                                                                  tableau))
-        inc, sym = (lambda zz, uu, *pp: hit[1](zz, uu, *pp, h)), ca.MX
+        step = _INCREMENTS.get((system,), (tableau, quadratures),
+                               lambda: _compiled_increment(rhs, z, system.u, pin, tableau))
+        inc, sym = (lambda zz, uu, *pp: step(zz, uu, *pp, h)), ca.MX
         u = ca.MX.sym("u", system.nu)
         pin = [ca.MX.sym("p", p.shape[0]) for p in pin]
     else:
@@ -274,7 +265,7 @@ def _build_step(system: System, dt: float, substeps: int, tableau: RosenbrockTab
 
 #: compiled increments per (system, tableau, quadratures): every step size of a model
 #: calls one library
-_INCREMENTS: dict[tuple, tuple[System, ca.Function]] = {}
+_INCREMENTS = ModelMemo(32)
 
 
 def stability_function(z: complex | np.ndarray, tableau: RosenbrockTableau = RODAS3):

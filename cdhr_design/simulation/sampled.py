@@ -27,6 +27,7 @@ from ..compile_cache import compiled
 from ..models.system import System
 from ..results import Result, Status
 from .arrays import call
+from .memo import ModelMemo
 from .rosenbrock import rosenbrock_step
 from .simulate import (
     SimulationError,
@@ -78,7 +79,8 @@ class SampledRun(Result):
         return self.result.plot(path, **kw)
 
 
-_CACHE: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
+#: period maps per (system, controller, measurements, dt, substeps, compiled)
+_CACHE = ModelMemo(64)
 
 
 def period_function(system: System, controller: ca.Function, measurements: Sequence[str],
@@ -91,10 +93,13 @@ def period_function(system: System, controller: ca.Function, measurements: Seque
     dissipated) energy over the period [J] and ``log`` the controller's log row.  The
     plant advances by ``substeps`` Rosenbrock steps over ``dt`` [s]
     (:func:`~.rosenbrock.rosenbrock_step`).  Cached per system and controller."""
-    key = (id(system), id(controller), tuple(measurements), dt, substeps, compile_c)
-    hit = _CACHE.get(key)
-    if hit is not None and hit[0] is system and hit[1] is controller:
-        return hit[2]
+    return _CACHE.get((system, controller), (tuple(measurements), dt, substeps, compile_c),
+                      lambda: _period(system, controller, measurements, dt, substeps,
+                                      compile_c))
+
+
+def _period(system: System, controller: ca.Function, measurements: Sequence[str],
+            dt: float, substeps: int, compile_c: bool) -> ca.Function:
     plant = rosenbrock_step(system, dt, substeps, compile_c=compile_c)
     meas = measurement_function(system, measurements, symbolic=True)
     # compiled: the plant's step is a library shared by every controller of the model
@@ -120,12 +125,8 @@ def period_function(system: System, controller: ca.Function, measurements: Seque
         y = meas(x, sym.zeros(system.nu), *pin)
         z_next, u, log = controller(z, y, r, w)
     x_next, q = plant(x, u, *pin)
-    period = ca.Function("period", [s, ca.vertcat(r, w, p)],
-                         [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
-    if len(_CACHE) > 64:
-        _CACHE.clear()
-    _CACHE[key] = (system, controller, period)
-    return period
+    return ca.Function("period", [s, ca.vertcat(r, w, p)],
+                       [ca.vertcat(x_next, z_next), ca.vertcat(u, q, log)])
 
 
 def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
@@ -160,9 +161,8 @@ def simulate_sampled(system: System, controller: ca.Function, t_final: float, *,
         per model (:func:`~.rosenbrock.rosenbrock_step`, shared by every controller,
         design and step size of that model: 3.6 s of gcc for the six-joint model) and the
         control law with the measurements apart (small); runs are then several times
-        faster.  The
-        libraries are kept in the user's compile cache (:mod:`cdhr_design.compile_cache`)
-        for later runs and other processes
+        faster.  The libraries are kept in the user's compile cache
+        (:mod:`cdhr_design.compile_cache`) for later runs and other processes
 
     Returns
     -------

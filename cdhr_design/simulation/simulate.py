@@ -23,6 +23,7 @@ from ..models.system import System
 from ..results import Result, Status
 from .arrays import call
 from .errors import SimulationError, SimulationInputError
+from .memo import ModelMemo
 
 __all__ = ["METHODS", "Controller", "SimulationError", "SimulationInputError",
            "SimulationResult", "make_result", "measurement_function", "simulate"]
@@ -308,14 +309,16 @@ def make_result(system: System, t: np.ndarray, xs: np.ndarray, us: np.ndarray,
 
 #: the output and energy maps per (system, outputs, samples, compiled): a sweep's runs of
 #: one model (its cable material symbolic) build them once
-_OUTPUT_MAPS: dict[tuple, tuple[System, ca.Function, ca.Function]] = {}
+_OUTPUT_MAPS = ModelMemo(32)
 
 
 def _output_maps(system: System, names: tuple[str, ...], samples: int, compile_c: bool):
-    key = (id(system), names, samples, compile_c)
-    hit = _OUTPUT_MAPS.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1], hit[2]
+    return _OUTPUT_MAPS.get((system,), (names, samples, compile_c),
+                            lambda: _build_output_maps(system, names, samples, compile_c))
+
+
+def _build_output_maps(system: System, names: tuple[str, ...], samples: int,
+                       compile_c: bool):
     params = system.parameters
     if params is None:
         yfun, hfun = system.output_function(list(names)), system.energy_function
@@ -328,13 +331,10 @@ def _output_maps(system: System, names: tuple[str, ...], samples: int, compile_c
         from ..compile_cache import compiled_if_possible
 
         yfun, hfun = compiled_if_possible(yfun), compiled_if_possible(hfun)
-    if len(_OUTPUT_MAPS) > 32:
-        _OUTPUT_MAPS.clear()
     # the parameters, if any, are one column for every sample (not repeated)
     one = params is not None
-    _OUTPUT_MAPS[key] = (system, yfun.map("outputs", "serial", samples, [2] if one else [], []),
-                         hfun.map("energy", "serial", samples, [1] if one else [], []))
-    return _OUTPUT_MAPS[key][1], _OUTPUT_MAPS[key][2]
+    return (yfun.map("outputs", "serial", samples, [2] if one else [], []),
+            hfun.map("energy", "serial", samples, [1] if one else [], []))
 
 
 def measurement_function(system: System, names: Sequence[str], symbolic: bool = False):
@@ -365,7 +365,8 @@ def measurement_function(system: System, names: Sequence[str], symbolic: bool = 
     return lambda x, u: np.asarray(fun(x, u)).ravel()
 
 
-_CACHE: dict[tuple, tuple[System, ca.Function]] = {}
+#: integrators per (system, sample time, method, tolerances, samples, compiled)
+_CACHE = ModelMemo(256)
 
 
 def _integrator(system: System, dt: float, method: str, rtol: float, atol: float,
@@ -376,46 +377,39 @@ def _integrator(system: System, dt: float, method: str, rtol: float, atol: float
     Integrators are cached per system and settings, so repeated runs (and, with
     ``compile_c``, the C compilation) reuse them.
     """
-    key = (id(system), dt, method, rtol, atol, steps, compile_c)
-    hit = _CACHE.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1]
+    return _CACHE.get((system,), (dt, method, rtol, atol, steps, compile_c),
+                      lambda: _build_integrator(system, dt, method, rtol, atol, steps,
+                                                compile_c))
+
+
+def _build_integrator(system: System, dt: float, method: str, rtol: float, atol: float,
+                      steps: int, compile_c: bool):
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 50000}
     tout = dt * np.arange(1, steps + 1) if steps > 1 else dt
     if compile_c:
         # the model and its Jacobian compiled once per model and kept in the compile
         # cache: every integrator of the model (one per segment length) calls the library
-        model = _compiled_model(system)
+        model = _MODELS.get((system,), (), lambda: _compiled_model(system))
         x, p = ca.MX.sym("x", system.nx), ca.MX.sym("p", system.nu)
         out = model(x, p)
         dae = {"x": x, "p": p, "ode": out[:system.nx], "quad": out[system.nx:]}
     else:
         dae = {"x": system.x, "p": system.u, "ode": system.xdot,
                "quad": ca.vertcat(system.supplied, system.dissipation)}
-    fun = ca.integrator("F", method, dae, 0.0, tout, opts)
-    if len(_CACHE) > 256:
-        _CACHE.clear()
-    _CACHE[key] = (system, fun)
-    return fun
+    return ca.integrator("F", method, dae, 0.0, tout, opts)
 
 
 #: compiled right-hand side (with the supplied and dissipated power) and its Jacobian
 #: per system
-_MODELS: dict[int, tuple[System, ca.Function]] = {}
+_MODELS = ModelMemo(32)
 
 
 def _compiled_model(system: System) -> ca.Function:
-    hit = _MODELS.get(id(system))
-    if hit is not None and hit[0] is system:
-        return hit[1]
     from ..compile_cache import compiled
 
     fun = ca.Function("ode_power", [system.x, system.u],
                       [ca.vertcat(system.xdot, system.supplied, system.dissipation)])
-    if len(_MODELS) > 32:
-        _MODELS.clear()
-    _MODELS[id(system)] = (system, compiled(fun, jacobian=True))
-    return _MODELS[id(system)][1]
+    return compiled(fun, jacobian=True)
 
 
 def _segments(us: np.ndarray) -> list[tuple[int, int]]:

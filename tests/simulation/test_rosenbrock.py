@@ -92,8 +92,8 @@ def test_compiled_step_equals_the_flat_step_and_serves_every_step_size(tmp_path,
 
     monkeypatch.setenv("CDHR_CACHE_DIR", str(tmp_path / "cache"))
     # the model is shared with other tests (the validator's memo): its steps are not
-    monkeypatch.setattr(rosenbrock, "_STEPS", {})
-    monkeypatch.setattr(rosenbrock, "_INCREMENTS", {})
+    monkeypatch.setattr(rosenbrock, "_STEPS", rosenbrock.ModelMemo())
+    monkeypatch.setattr(rosenbrock, "_INCREMENTS", rosenbrock.ModelMemo())
     robot = load_robot("two_link_rig")
     system, pv = plant_model(robot, voltage_limit=True, cable_damping_time=0.02,
                              pulleys=None)
