@@ -1,5 +1,5 @@
 """The LMI path: full-order H-infinity output-feedback synthesis by the bounded-real lemma
-as linear matrix inequalities (cvxpy + Clarabel), procedure steps 1-5 of the package
+as linear matrix inequalities (Clarabel), procedure steps 1-5 of the package
 docstring (:mod:`cdhr_design.synthesis.hinf`): scaling, optimal level in up to four state
 coordinate systems, well-conditioned re-solve at a backed-off level, reconstruction and
 independent verification."""
@@ -9,7 +9,6 @@ from __future__ import annotations
 import time
 
 import control
-import cvxpy as cp
 import numpy as np
 
 from ...errors import InputError
@@ -39,13 +38,19 @@ def check_lmi_options(backoff: float, bound: float | None, solver: str) -> None:
     ------
     InputError
         ``backoff`` not a finite number > 1, ``bound`` not a finite number > 0, or
-        ``solver`` not an installed cvxpy solver.
+        ``solver`` neither ``"CLARABEL"`` nor an installed cvxpy solver.
     """
     if not np.isfinite(backoff) or not backoff > 1.0:
         raise InputError(f"backoff must be a finite number > 1, got {backoff}")
     if bound is not None and not (np.isfinite(bound) and bound > 0):
         raise InputError(f"bound must be a finite number > 0, got {bound}")
-    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
+    if not isinstance(solver, str):
+        raise InputError(f"solver must be a solver name (a str), got {solver!r}")
+    if solver.upper() == "CLARABEL":
+        return                                 # called directly (.conic): no cvxpy needed
+    import cvxpy as cp
+
+    if solver.upper() not in cp.installed_solvers():
         raise InputError(f"solver {solver!r} is not an installed cvxpy solver "
                          f"({', '.join(cp.installed_solvers())})")
 
@@ -85,7 +90,9 @@ def hinf_lmi(
         the optimum is approached only as these diverge: a smaller bound gives a slightly
         larger, better conditioned level.
     solver : str, optional
-        cvxpy SDP solver name (default ``"CLARABEL"``).
+        SDP solver: ``"CLARABEL"`` (default; called directly with the pinned settings, the SDPs
+        assembled by :mod:`.conic`) or another cvxpy solver name (through cvxpy, with its
+        defaults).
     verbose : bool, optional
         Print the solver output and the progress of the synthesis.
 
@@ -155,7 +162,7 @@ def hinf_lmi(
     gamma_ach, k, cl, poles, detail = best
     lev0 = levels[0]
     quality = (BOUND_LIMITED if lev0.limited else
-               OPTIMAL_INACCURATE if lev0.solver_status == cp.OPTIMAL_INACCURATE else OPTIMAL)
+               OPTIMAL_INACCURATE if lev0.solver_status == OPTIMAL_INACCURATE else OPTIMAL)
     return HinfResult(
         controller=control.ss(*k),
         gamma_lmi=float(gamma_opt),

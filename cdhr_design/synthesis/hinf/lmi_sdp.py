@@ -1,6 +1,7 @@
 """The semidefinite programs of the LMI path: the minimum-level SDPs (elimination and
-change-of-variables forms) and the well-conditioned solution at a fixed level, solved by
-cvxpy with every Clarabel setting that decides the answer pinned.
+change-of-variables forms) and the well-conditioned solution at a fixed level, assembled in
+Clarabel's conic form (:mod:`.conic`) and solved with every Clarabel setting that decides the
+answer pinned.
 
 One :class:`SdpContext` holds the (scaled) data of one synthesis in one set of state
 coordinates; :meth:`SdpContext.optimal_level` gives the levels (:class:`Level`),
@@ -11,12 +12,11 @@ the package docstring (:mod:`cdhr_design.synthesis.hinf`).
 
 from __future__ import annotations
 
-import warnings
 from typing import NamedTuple
 
-import cvxpy as cp
 import numpy as np
 
+from .conic import Affine, Sdp, bmat, eye_times
 from .result import SynthesisError
 from .scaling import pow2
 
@@ -24,10 +24,10 @@ __all__ = ["CLARABEL_SETTINGS", "INFEASIBLE_STATUSES", "OK_STATUSES", "Level", "
 
 _EPS_REL = 1e-9  # strictness margin of the LMIs, relative to the largest plant-data entry
 _BETA_FACTOR = 2.0  # conditioning SDP: X, Y <= _BETA_FACTOR * (least feasible bound)
-#: cvxpy statuses whose solution is used.
-OK_STATUSES = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
-#: cvxpy statuses that mean the SDP has no solution.
-INFEASIBLE_STATUSES = (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE)
+#: Statuses (cvxpy's words for Clarabel's, :data:`.conic.STATUS`) whose solution is used.
+OK_STATUSES = ("optimal", "optimal_inaccurate")
+#: Statuses that mean the SDP has no solution.
+INFEASIBLE_STATUSES = ("infeasible", "infeasible_inaccurate")
 #: Clarabel settings used by every SDP here, pinned rather than left to the version's
 #: defaults: the defaults of Clarabel 0.9-0.11 where they agree; of the two that differ,
 #: ``reduced_tol_infeas_abs`` as in 0.11 (0.9: 5e-5) and the direct solver QDLDL (0.11:
@@ -94,28 +94,29 @@ class Level(NamedTuple):
     ctx: SdpContext
     R: np.ndarray
     S: np.ndarray
-    solver_status: str = cp.OPTIMAL  # cvxpy status of the SDP that gave the level
+    solver_status: str = "optimal"  # status of the SDP that gave the level
     limited: bool = False  # the level was still falling at the largest bound
 
 
 class _CovLmi:
-    """Change-of-variables LMI: variables ``X, Y, Ahat, Bhat, Chat, Dhat``.
+    """Change-of-variables LMI: variables ``X, Y, Ahat, Bhat, Chat, Dhat`` and the scalar
+    ``s`` of the SDP's objective (the level itself, or the conditioning bound).
 
     ``F(gamma) < 0`` is the bounded-real inequality of the closed loop after the
     congruence with ``[[X, I], [M^T, 0]]`` (Scherer, Gahinet, Chilali 1997, ``D22 = 0``) and
-    ``Z = [[X, I], [I, Y]] > 0`` the positivity of the closed-loop Lyapunov matrix.
+    ``Z = [[X, I], [I, Y]] > 0`` the positivity of the closed-loop Lyapunov matrix;
+    ``gamma`` is a number, or ``None`` for the level ``s``.
     """
 
-    def __init__(self, data, dims, gamma):
+    def __init__(self, data, dims, gamma: float | None):
         A, B1, B2, C1, C2, D11, D12, D21 = data
         n, nw, nu, nz, ny = dims
-        self.X = cp.Variable((n, n), symmetric=True, name="X")
-        self.Y = cp.Variable((n, n), symmetric=True, name="Y")
-        self.Ah = cp.Variable((n, n), name="Ahat")
-        self.Bh = cp.Variable((n, ny), name="Bhat")
-        self.Ch = cp.Variable((nu, n), name="Chat")
-        self.Dh = cp.Variable((nu, ny), name="Dhat")
-        X, Y, Ah, Bh, Ch, Dh = self.X, self.Y, self.Ah, self.Bh, self.Ch, self.Dh
+        self.sdp = Sdp()
+        self.s, X, Y, Ah, Bh, Ch, Dh = self.sdp.variables(
+            ("scalar",), ("sym", n), ("sym", n), ("full", n, n), ("full", n, ny),
+            ("full", nu, n), ("full", nu, ny))
+        self.X, self.Y, self.Ah, self.Bh, self.Ch, self.Dh = X, Y, Ah, Bh, Ch, Dh
+        g = self.s if gamma is None else gamma
         ax = A @ X + B2 @ Ch
         ya = Y @ A + Bh @ C2
         f21 = Ah + (A + B2 @ Dh @ C2).T
@@ -124,22 +125,21 @@ class _CovLmi:
         f41 = C1 @ X + D12 @ Ch
         f42 = C1 + D12 @ Dh @ C2
         f43 = D11 + D12 @ Dh @ D21
-        self.F = cp.bmat([
+        nvar = self.sdp.nvar
+        self.F = bmat([
             [ax + ax.T, f21.T, f31.T, f41.T],
             [f21, ya + ya.T, f32.T, f42.T],
-            [f31, f32, -gamma * np.eye(nw), f43.T],
-            [f41, f42, f43, -gamma * np.eye(nz)],
-        ])
+            [f31, f32, -eye_times(g, nw), f43.T],
+            [f41, f42, f43, -eye_times(g, nz)],
+        ], nvar)
         eye = np.eye(n)
-        self.Z = cp.bmat([[X, eye], [eye, Y]])
+        self.Z = bmat([[X, eye], [eye, Y]], nvar)
         self.eye_f = np.eye(2 * n + nw + nz)
         self.eye_n = eye
 
-    def values(self):
-        """Numerical ``X, Y, Ahat, Bhat, Chat, Dhat`` (``X``, ``Y`` symmetrised)."""
-        X, Y = self.X.value, self.Y.value
-        return (0.5 * (X + X.T), 0.5 * (Y + Y.T), self.Ah.value, self.Bh.value,
-                self.Ch.value, self.Dh.value)
+    def values(self, x: np.ndarray):
+        """Numerical ``X, Y, Ahat, Bhat, Chat, Dhat`` at the solution ``x``."""
+        return tuple(v.value(x) for v in (self.X, self.Y, self.Ah, self.Bh, self.Ch, self.Dh))
 
 
 class SdpContext:
@@ -158,25 +158,28 @@ class SdpContext:
 
     # -- solving -------------------------------------------------------------------------
 
-    def _solve(self, prob: cp.Problem, what: str, **opts) -> str:
-        """Solve; map exceptions to :class:`SynthesisError`; return the status.
+    def _solve(self, sdp: Sdp, what: str, **opts) -> tuple[str, np.ndarray | None]:
+        """Solve; the status (cvxpy's words) and the solution (``None`` without one).
 
         Clarabel gets every setting that decides its answer explicitly
         (:data:`CLARABEL_SETTINGS`, overridden by ``opts``), so that a change of its defaults
-        between versions does not change the synthesis.
+        between versions does not change the synthesis.  A solver failure (Clarabel's
+        numerical error or insufficient progress, an exception) raises
+        :class:`SynthesisError`.
         """
-        kwargs = {**CLARABEL_SETTINGS, **opts} if self.solver.upper() == "CLARABEL" else {}
+        clarabel = self.solver.upper() == "CLARABEL"
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                prob.solve(solver=self.solver, verbose=self.verbose, **kwargs)
-        except cp.error.SolverError as err:
-            raise SynthesisError(f"solver failure ({self.solver}) in {what}: {err}",
-                                 status="solver_error") from err
-        except (ValueError, KeyError, TypeError) as err:
-            raise SynthesisError(f"solver {self.solver!r} could not be used: {err}",
-                                 status="solver_error") from err
-        return str(prob.status)
+            if clarabel:
+                sol = sdp.solve({**CLARABEL_SETTINGS, **opts}, verbose=self.verbose)
+            else:
+                sol = sdp.solve_cvxpy(self.solver, verbose=self.verbose)
+        except (ValueError, KeyError, TypeError, RuntimeError, AttributeError) as err:
+            raise SynthesisError(f"solver {self.solver!r} could not be used in {what}: "
+                                 f"{err}", status="solver_error") from err
+        if sol.status == "solver_error":
+            raise SynthesisError(f"solver failure ({self.solver}: {sol.solver_status}) in "
+                                 f"{what}", status="solver_error")
+        return sol.status, sol.x
 
     # -- stage 1: optimal level ----------------------------------------------------------
 
@@ -184,54 +187,53 @@ class SdpContext:
         """Minimise gamma in the Gahinet-Apkarian elimination form (``R``, ``S`` only)."""
         A, B1, B2, C1, C2, D11, D12, D21 = self.data
         n, nw, nu, nz, ny = self.dims
-        gamma = cp.Variable(name="gamma")
-        R = cp.Variable((n, n), symmetric=True, name="R")
-        S = cp.Variable((n, n), symmetric=True, name="S")
-        mr = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1],
-                      [C1 @ R, -gamma * np.eye(nz), D11],
-                      [B1.T, D11.T, -gamma * np.eye(nw)]])
-        ms = cp.bmat([[A.T @ S + S @ A, S @ B1, C1.T],
-                      [B1.T @ S, -gamma * np.eye(nw), D11.T],
-                      [C1, D11, -gamma * np.eye(nz)]])
+        sdp = Sdp()
+        gamma, R, S = sdp.variables(("scalar",), ("sym", n), ("sym", n))
+        nvar = sdp.nvar
+        mr = bmat([[A @ R + R @ A.T, R @ C1.T, B1],
+                   [C1 @ R, -eye_times(gamma, nz), D11],
+                   [B1.T, D11.T, -eye_times(gamma, nw)]], nvar)
+        ms = bmat([[A.T @ S + S @ A, S @ B1, C1.T],
+                   [B1.T @ S, -eye_times(gamma, nw), D11.T],
+                   [C1, D11, -eye_times(gamma, nz)]], nvar)
         tr, ts = self._tr, self._ts
         eye = np.eye(n)
         eps = _EPS_REL * self.scale
-        cons = [
-            tr.T @ mr @ tr << -eps * np.eye(tr.shape[1]),
-            ts.T @ ms @ ts << -eps * np.eye(ts.shape[1]),
-            cp.bmat([[R, eye], [eye, S]]) >> eps * np.eye(2 * n),
-            R << bound * eye,
-            S << bound * eye,
-        ]
-        prob = cp.Problem(cp.Minimize(gamma), cons)
+        sdp.psd(-eps * np.eye(tr.shape[1]) - tr.T @ mr @ tr)
+        sdp.psd(-eps * np.eye(ts.shape[1]) - ts.T @ ms @ ts)
+        sdp.psd(bmat([[R, eye], [eye, S]], nvar) - eps * np.eye(2 * n))
+        sdp.psd(bound * eye - R)
+        sdp.psd(bound * eye - S)
+        sdp.minimize(gamma)
         # Clarabel without equilibration is markedly more accurate here (AC4: 0.5575 against
         # 0.5586), but fails on some realisations where the default succeeds
-        lev = self._level_sdp(prob, gamma, R, S, bound, "elimination", equilibrate_enable=False)
+        lev = self._level_sdp(sdp, gamma, R, S, bound, "elimination", equilibrate_enable=False)
         if isinstance(lev, str) and lev not in INFEASIBLE_STATUSES:
-            lev = self._level_sdp(prob, gamma, R, S, bound, "elimination")
+            lev = self._level_sdp(sdp, gamma, R, S, bound, "elimination")
         return lev
 
     def _level_cov(self, bound: float) -> Level | str:
         """Minimise gamma in the change-of-variables form."""
-        gamma = cp.Variable(name="gamma")
-        v = _CovLmi(self.data, self.dims, gamma)
+        v = _CovLmi(self.data, self.dims, None)
         eps = _EPS_REL * self.scale
-        cons = [v.F << -eps * v.eye_f, v.Z >> eps * np.eye(2 * self.dims[0]),
-                v.X << bound * v.eye_n, v.Y << bound * v.eye_n]
-        return self._level_sdp(cp.Problem(cp.Minimize(gamma), cons), gamma, v.X, v.Y, bound,
-                               "change-of-variables")
+        v.sdp.psd(-eps * v.eye_f - v.F)
+        v.sdp.psd(v.Z - eps * np.eye(2 * self.dims[0]))
+        v.sdp.psd(bound * v.eye_n - v.X)
+        v.sdp.psd(bound * v.eye_n - v.Y)
+        v.sdp.minimize(v.s)
+        return self._level_sdp(v.sdp, v.s, v.X, v.Y, bound, "change-of-variables")
 
-    def _level_sdp(self, prob, gamma, R, S, bound: float, form: str, **opts) -> Level | str:
+    def _level_sdp(self, sdp: Sdp, gamma: Affine, R: Affine, S: Affine, bound: float,
+                   form: str, **opts) -> Level | str:
         """Solve a minimum-level SDP: the :class:`Level`, or the status text on failure."""
         try:
-            status = self._solve(prob, f"the {form} SDP", **opts)
+            status, x = self._solve(sdp, f"the {form} SDP", **opts)
         except SynthesisError:
             return "solver_error"
-        g = gamma.value
-        if (status in OK_STATUSES and g is not None and np.isfinite(g) and g > 0
-                and R.value is not None and S.value is not None):
+        g = None if x is None else float(gamma.value(x)[0, 0])
+        if status in OK_STATUSES and g is not None and np.isfinite(g) and g > 0:
             text = f"{form} SDP (bound {bound:g}): {status}"
-            return Level(float(g), bound, text, self, R.value, S.value, str(status))
+            return Level(g, bound, text, self, R.value(x), S.value(x), str(status))
         return status
 
     def optimal_level(self) -> list[Level]:
@@ -371,35 +373,37 @@ class SdpContext:
         margin = np.diag(np.r_[np.full(2 * n, eps_s), np.full(nw + nz, eps_p)])
         eye_2n = np.eye(2 * n)
 
-        v = _CovLmi(self.data, self.dims, gamma)
-        beta = cp.Variable(name="beta")
-        cons = [v.F << -margin, v.Z >> 1e-6 * eye_2n,
-                v.X << beta * v.eye_n, v.Y << beta * v.eye_n]
+        v = _CovLmi(self.data, self.dims, gamma)               # s: the bound beta
+        v.sdp.psd(-margin - v.F)
+        v.sdp.psd(v.Z - 1e-6 * eye_2n)
+        v.sdp.psd(eye_times(v.s, n) - v.X)
+        v.sdp.psd(eye_times(v.s, n) - v.Y)
+        v.sdp.minimize(v.s)
         try:
-            status_a = self._solve(cp.Problem(cp.Minimize(beta), cons), "the norm-bound SDP")
+            status_a, x = self._solve(v.sdp, "the norm-bound SDP")
         except SynthesisError:
-            status_a = "solver_error"
+            status_a, x = "solver_error", None
         first = None
-        if status_a in OK_STATUSES and beta.value is not None and v.X.value is not None:
-            first = v.values()
-            beta_max = _BETA_FACTOR * float(beta.value)
+        if status_a in OK_STATUSES and x is not None:
+            first = v.values(x)
+            beta_max = _BETA_FACTOR * float(v.s.value(x)[0, 0])
         else:
             beta_max = bound
 
-        v = _CovLmi(self.data, self.dims, gamma)
-        t = cp.Variable(name="t")
-        cons = [v.F << -margin, v.Z >> t * eye_2n,
-                v.X << beta_max * v.eye_n, v.Y << beta_max * v.eye_n]
+        v = _CovLmi(self.data, self.dims, gamma)               # s: the separation t
+        v.sdp.psd(-margin - v.F)
+        v.sdp.psd(v.Z - eye_times(v.s, 2 * n))
+        v.sdp.psd(beta_max * v.eye_n - v.X)
+        v.sdp.psd(beta_max * v.eye_n - v.Y)
+        v.sdp.maximize(v.s)
         try:
-            status_b = self._solve(cp.Problem(cp.Maximize(t), cons), "the conditioning SDP")
+            status_b, x = self._solve(v.sdp, "the conditioning SDP")
         except SynthesisError:
-            status_b = "solver_error"
+            status_b, x = "solver_error", None
         status = f"{status_a}/{status_b}"
-        if status_b in OK_STATUSES and v.X.value is not None and t.value is not None \
-                and float(t.value) > 0:
-            return v.values(), status
+        if status_b in OK_STATUSES and x is not None and float(v.s.value(x)[0, 0]) > 0:
+            return v.values(x), status
         if first is not None:
             return first, status
         raise SynthesisError(f"LMI at gamma = {gamma:.6g} not solved (solver status: {status})",
                              status=status, requirement=f"H-infinity level {gamma:.6g}")
-
