@@ -41,6 +41,10 @@ def save_figure(fig, path: str | Path, *, dpi: float = 110) -> Path:
         # left by ``fig.tight_layout()``: the layout is done, but any engine makes savefig
         # draw the whole figure once more before rendering it (a third of the drawing)
         fig.set_layout_engine(None)
+    fmt = path.suffix[1:].lower() or None
+    # PNG at zlib level 1, not Pillow's 6: 11 % less time per figure (25 of 235 ms on a
+    # six-axes figure), files 16 % larger (measured); the report writes about 40 of them
+    extra = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
     buf = io.BytesIO()
-    fig.savefig(buf, format=path.suffix[1:].lower() or None, dpi=dpi)
+    fig.savefig(buf, format=fmt, dpi=dpi, **extra)
     return atomic_write_bytes(path, buf.getvalue())
