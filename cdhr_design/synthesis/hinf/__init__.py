@@ -10,7 +10,7 @@ The generalized plant ``P`` has inputs ``[w; u]`` and outputs ``[z; y]``::
 and the controller ``u = K y`` (positive feedback, the sign convention of python-control's
 ``hinfsyn``) is of the same order as the plant.  :func:`hinf_lmi` minimises the closed-loop
 H-infinity norm ``||T_zw||_inf`` with the bounded-real lemma written as linear matrix
-inequalities and solved by cvxpy + Clarabel.  Unlike the Riccati (Glover-Doyle) synthesis it
+inequalities and solved by Clarabel.  Unlike the Riccati (Glover-Doyle) synthesis it
 needs none of the regularity assumptions: ``D12``/``D21`` may be rank deficient, ``D11`` may be
 non-zero and the plant may have poles on (or very near) the imaginary axis, provided it is
 stabilisable from ``u`` and detectable from ``y``.
@@ -118,6 +118,10 @@ Modules
     (:func:`partition`), with every input check;
 :mod:`.scaling`
     the exact power-of-two scaling of channels and states (step 1);
+:mod:`.conic`
+    the SDPs in Clarabel's conic form (affine matrix expressions, semidefinite cones;
+    cvxpy's conventions, without its canonicalisation, which took two to three times the
+    solve on these small problems);
 :mod:`.lmi_sdp`
     the SDPs of the LMI path and the pinned Clarabel settings (steps 2, 3);
 :mod:`.lmi`
