@@ -1,11 +1,16 @@
 """How many CPU cores this process may use (pool sizes, thread maps, the report's
-parallel sections)."""
+parallel sections), and how its worker processes start."""
 
 from __future__ import annotations
 
 import os
+import sys
 
-__all__ = ["available_cores"]
+__all__ = ["available_cores", "start_method"]
+
+#: the BLAS thread variables that must say 1 for :func:`start_method` with
+#: ``single_threaded_blas`` (the command line sets them before numpy loads)
+_BLAS_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def available_cores() -> int:
@@ -15,3 +20,23 @@ def available_cores() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:                      # not on Linux
         return max(1, os.cpu_count() or 1)
+
+
+def start_method(*, single_threaded_blas: bool = False) -> str:
+    """The multiprocessing start method for this process's workers.
+
+    ``"fork"`` on Linux when this process runs no other Python thread: the workers start
+    with its imports, compiled libraries and models in memory instead of importing and
+    loading them again (2-4 s of CPU a worker, measured on the report's sweep).  With
+    ``single_threaded_blas``, also only when the BLAS thread variables say 1 (a forked
+    worker keeps the BLAS threads of this process; a pool of one worker per core wants
+    one thread each).  Else ``"spawn"``: a threaded host (a test runner, a GUI) and other
+    platforms (macOS' system libraries are not fork-safe).
+    """
+    import threading
+
+    if not sys.platform.startswith("linux") or threading.active_count() != 1:
+        return "spawn"
+    if single_threaded_blas and any(os.environ.get(v) != "1" for v in _BLAS_VARIABLES):
+        return "spawn"
+    return "fork"

@@ -227,20 +227,20 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     pool = futures = None
     if workers > 0:
         import multiprocessing as mp
-        import threading
         from concurrent.futures import ProcessPoolExecutor
+
+        from ..cores import start_method
 
         # forked where the platform forks and this process runs no other thread (the
         # command's case; a threaded host, e.g. a test runner's, spawns): the worker
         # starts with this process's imports (numpy, CasADi, the package) instead of
         # loading them again (2.5 s of the quick report)
-        method = "fork" if ("fork" in mp.get_all_start_methods()
-                            and threading.active_count() == 1) else "spawn"
+        method = start_method()
         if method == "fork":
-            # both processes need python-control (with scipy.signal and pyplot) and cvxpy:
-            # imported once, here, before the fork, not once in each (1.4 s)
+            # both processes need python-control (with scipy.signal and pyplot): imported
+            # once, here, before the fork, not once in each (1 s); cvxpy only this one
+            # (the pulleys), since the H-infinity SDPs go to Clarabel directly
             import control  # noqa: F401
-            import cvxpy  # noqa: F401
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
         futures = {name: pool.submit(_timed, name, side_keys[name], fn, args, use)
                    for name, (fn, args) in side.items()}

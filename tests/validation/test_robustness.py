@@ -184,6 +184,44 @@ def test_executors_give_identical_results():
     assert ser.passed and ser.status is Status.PASSED and out["status"] == "passed"
 
 
+def test_a_forked_pool_gives_the_serial_records(monkeypatch):
+    """The local pool started by fork (what the command line gets: one thread, BLAS at
+    one thread; forced here, since the test runner has threads) gives the serial records
+    to the last bit."""
+    import cdhr_design.validation.montecarlo.executor as ex
+
+    monkeypatch.setattr(ex, "start_method", lambda **_: "fork")
+    n, seed = 4, 11
+    fn, lim = inner_fn(), rb.inner_loop_limits()
+    ser = rb.robustness(ROBOT, fn, n, seed, executor="serial", limits=lim)
+    forked = rb.robustness(ROBOT, fn, n, seed, executor="local", workers=2, chunksize=1,
+                           limits=lim)
+    assert forked.workers == 2 and forked.n_failed == 0
+    for k in ser.metrics:
+        np.testing.assert_array_equal(forked.metrics[k], ser.metrics[k], err_msg=k)
+
+
+def test_the_start_method_forks_only_where_it_is_safe(monkeypatch):
+    import threading
+
+    from cdhr_design import cores
+
+    monkeypatch.setattr(cores.sys, "platform", "linux")
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.setenv(var, "1")
+    assert cores.start_method() == "fork"
+    assert cores.start_method(single_threaded_blas=True) == "fork"
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")      # the workers would inherit 2
+    assert cores.start_method() == "fork"
+    assert cores.start_method(single_threaded_blas=True) == "spawn"
+    monkeypatch.setattr(threading, "active_count", lambda: 2)
+    assert cores.start_method() == "spawn"
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
+    monkeypatch.setattr(cores.sys, "platform", "darwin")
+    assert cores.start_method() == "spawn"
+
+
 def test_failing_samples_are_recorded_not_fatal():
     def flaky(sample):
         if sample.index % 3 == 1:

@@ -2,12 +2,14 @@
 in this process, on a local process pool or on a Dask cluster, the records in sample order.
 
 :func:`run_sweep` runs in process (``"serial"``), on a process pool over the cores
-(``"local"``, spawn context, chunked submission) or on a Dask distributed cluster
-(``"dask"``, given the scheduler address).  An exception in ``fn`` (or a worker process
-dying) does not stop the sweep: the sample is recorded as failed with the error text.  The
-pool uses the spawn start method: forkserver measured the same (2-4 s of worker start-up,
-the imports of CasADi and python-control), fork would skip it but is not safe once CasADi
-or BLAS threads exist, and spawn is the one method on every OS.  Its workers run
+(``"local"``, chunked submission) or on a Dask distributed cluster (``"dask"``, given the
+scheduler address).  An exception in ``fn`` (or a worker process dying) does not stop the
+sweep: the sample is recorded as failed with the error text.  The pool forks where that
+is safe (:func:`~cdhr_design.cores.start_method`: Linux, no other thread in this process,
+single-threaded BLAS, as in the command line): the workers then start with this process's
+imports and loaded models (the report's 200-plant sweep 17.9 -> 14.1 CPU-s, 9.1 -> 7.2 s,
+the same records); else it spawns (forkserver measured the same as spawn: 2-4 s of worker
+start-up, the imports of CasADi and python-control).  Its workers run
 single-threaded BLAS/OpenMP (as Dask's nanny does): on these small matrices threaded
 OpenBLAS cost 1.5x the CPU per sample.  Dask workers must be able to import
 ``cdhr_design`` (the same version as the client).
@@ -36,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from ...cores import available_cores
+from ...cores import available_cores, start_method
 from ...errors import InputError
 
 __all__ = ["EXECUTORS", "RESERVED_KEYS", "TextProgress", "check_options", "execute",
@@ -189,7 +191,8 @@ def run_sweep(fn: Callable[[Any], dict], samples: Sequence, *, executor: str = "
         :func:`functools.partial`
     samples : picklable items (e.g. :class:`~.sampling.Sample`)
     executor : ``"serial"`` (this process), ``"local"`` (process pool over the cores,
-        spawn context, single-threaded BLAS/OpenMP in the workers unless
+        forked or spawned as the module docstring says, single-threaded BLAS/OpenMP in the
+        workers unless
         ``OMP_NUM_THREADS`` etc. are set) or ``"dask"`` (a Dask distributed cluster)
     workers : local pool size (default the cores this process may use, at most one per sample)
     scheduler : Dask scheduler address (``"tcp://host:8786"``) or a
@@ -308,7 +311,8 @@ def _run_local(fn, samples, workers, chunksize, report) -> list[dict]:
     done = 0
     # one retry round, one sample per task, for samples lost with a dying worker process
     for attempt in range(2):
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        method = start_method(single_threaded_blas=True)
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
         try:
             with _single_threaded_children():     # the workers start in submit()
                 futures = {pool.submit(_chunk, fn, [samples[i] for i in idx]): idx
