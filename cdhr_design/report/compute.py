@@ -126,14 +126,14 @@ def _independent_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
 def _side_sections(robot: Robot, fast: bool) -> dict[str, tuple]:
     """Of :func:`_independent_sections`, those the second process runs: all of them, but
     beside the full spatial section (the report's longest) only the spatial section, the
-    gripper and the cable damping, the others in the main process after its own sections
-    (:func:`build_report`).  Measured 2026-12-18 (2 cores): the main process's own
-    sections 78 s, power balance 0.7 and identification 5.1 s there; spatial 81 s, gripper
-    1.3 and cable damping 0.7 s here."""
+    others in the main process after its own sections (:func:`build_report`).  Measured
+    2026-12-18 (2 cores, session 15): the main process's own sections 75 s, power balance
+    0.6, identification 5.3, gripper 1.4 and cable damping 0.6 s there; spatial 83 s
+    here."""
     every = _independent_sections(robot, fast)
     if fast or "spatial" not in every:
         return every
-    return {name: every[name] for name in ("spatial", "gripper", "cable_damping")}
+    return {"spatial": every["spatial"]}
 
 
 def spatial_report(robot: Robot) -> bool:
@@ -224,12 +224,10 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
     results: dict[str, object] = {}
     if workers is None:
         workers = 1 if available_cores() >= 2 else 0
-    pool = futures = None
+    second = None
     if workers > 0:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
         from ..cores import start_method
+        from .side import SideProcess
 
         # forked where the platform forks and this process runs no other thread (the
         # command's case; a threaded host, e.g. a test runner's, spawns): the worker
@@ -241,9 +239,7 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
             # once, here, before the fork, not once in each (1 s); cvxpy only this one
             # (the pulleys), since the H-infinity SDPs go to Clarabel directly
             import control  # noqa: F401
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
-        futures = {name: pool.submit(_timed, name, side_keys[name], fn, args, use)
-                   for name, (fn, args) in side.items()}
+        second = SideProcess(side, side_keys, use, _timed, method)
 
     def done(name: str, seconds: float, hit: bool) -> None:
         timings[name] = seconds
@@ -254,19 +250,18 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
 
     def collect(wait: bool) -> None:
         """Take the side sections that are finished (all of them with ``wait``)."""
-        for name in list(side):
-            if futures is None:
-                if wait:
+        if second is None:
+            if wait:
+                for name in list(side):
                     fn, args = side.pop(name)
                     results[name], sec, keys[name], hit = _timed(name, side_keys[name], fn,
                                                                  args, use)
                     done(name, sec, hit)
-                continue
-            fut = futures[name]
-            if wait or fut.done():
-                results[name], sec, keys[name], hit = fut.result()
-                side.pop(name)
-                done(name, sec, hit)
+            return
+        for name, out, sec, key, hit in second.finished(wait):
+            results[name], keys[name] = out, key
+            side.pop(name)
+            done(name, sec, hit)
 
     def section(name: str, key_parts: tuple | None, fn, *args):
         """Run a main-process section (through the cache when ``key_parts`` is given)."""
@@ -304,8 +299,8 @@ def build_report(robot: Robot | str = "planar6_ansaldo", *, fast: bool = False,
                 results[name] = section(name, args, fn, *args)
         collect(wait=True)
     finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+        if second is not None:
+            second.close()
     return ReportData(robot=robot, parameters=parameter_rows(robot), rest_pose=q_rest,
                       rest_forces=forces, modes=modes, step=step,
                       variants=results["power_balance"], timings=timings,
