@@ -27,10 +27,9 @@ def _die():
     os._exit(7)
 
 
-@pytest.mark.parametrize("method", ["fork", "spawn"])
-def test_results_come_back_in_order(method):
+def test_results_come_back_in_order():
     side = SideProcess({"a": (_square, ([1.0, 2.0],)), "b": (_square, (3.0,))},
-                       {"a": (), "b": ()}, True, _runner, method)
+                       {"a": (), "b": ()}, True, _runner, "fork")
     try:
         got = side.finished(wait=True)
     finally:
@@ -39,6 +38,21 @@ def test_results_come_back_in_order(method):
     np.testing.assert_array_equal(got[0][1], [1.0, 4.0])
     assert got[1][1] == 9.0 and got[1][2:] == (0.5, "key-b", True)
     assert side.pending == set()
+
+
+def test_a_spawned_process_gives_the_same():
+    """Spawned (a threaded host's case): what it runs must be importable there, so the
+    package's own runner and a numpy function."""
+    from cdhr_design.report.compute import _timed
+
+    side = SideProcess({"a": (np.square, (np.array([1.0, 2.0]),))}, {"a": ("x",)}, False,
+                       _timed, "spawn")
+    try:
+        ((name, result, seconds, _key, hit),) = side.finished(wait=True)
+    finally:
+        side.close()
+    assert name == "a" and not hit and seconds >= 0.0
+    np.testing.assert_array_equal(result, [1.0, 4.0])
 
 
 def test_a_sections_error_is_raised_with_its_type():
