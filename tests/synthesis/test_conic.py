@@ -97,3 +97,10 @@ def test_an_infeasible_sdp_says_so():
     sdp.minimize(e.T @ p @ e)
     sol = sdp.solve(CLARABEL_SETTINGS)
     assert sol.status == "infeasible" and sol.x is None
+
+
+def test_variables_are_declared_once():
+    sdp = Sdp()
+    sdp.variables(("scalar",))
+    with pytest.raises(ValueError, match="declared once"):
+        sdp.variables(("sym", 2))

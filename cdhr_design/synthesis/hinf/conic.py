@@ -157,6 +157,8 @@ class Sdp:
     def variables(self, *specs: tuple) -> list[Affine]:
         """Declare the variables, in order: ``("sym", n)`` a symmetric ``n x n`` matrix,
         ``("full", m, n)`` a general one, ``("scalar",)`` a scalar (as a 1 x 1 matrix)."""
+        if self.nvar:
+            raise ValueError("the variables of an Sdp are declared once, all together")
         sizes = []
         for spec in specs:
             kind = spec[0]
