@@ -95,5 +95,7 @@ def _run(items, keys, use_cache, runner, conn, directory) -> None:
             with open(path, "wb") as f:
                 pickle.dump(result, f, protocol=pickle.HIGHEST_PROTOCOL)
             conn.send(("done", name, path, seconds, key, hit))
+    except KeyboardInterrupt:           # Ctrl-C reaches both processes: the main one says so
+        pass
     finally:
         conn.close()
