@@ -6,11 +6,11 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["available_cores", "start_method"]
+__all__ = ["BLAS_THREAD_VARIABLES", "available_cores", "start_method"]
 
-#: the BLAS thread variables that must say 1 for :func:`start_method` with
-#: ``single_threaded_blas`` (the command line sets them before numpy loads)
-_BLAS_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+#: the environment variables that set the BLAS threads (OpenBLAS, MKL), read when numpy
+#: loads: the command line sets them to 1, :func:`start_method` checks them
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def available_cores() -> int:
@@ -37,6 +37,6 @@ def start_method(*, single_threaded_blas: bool = False) -> str:
 
     if not sys.platform.startswith("linux") or threading.active_count() != 1:
         return "spawn"
-    if single_threaded_blas and any(os.environ.get(v) != "1" for v in _BLAS_VARIABLES):
+    if single_threaded_blas and any(os.environ.get(v) != "1" for v in BLAS_THREAD_VARIABLES):
         return "spawn"
     return "fork"

@@ -11,15 +11,13 @@ from __future__ import annotations
 import os
 import sys
 
+from ..cores import BLAS_THREAD_VARIABLES
 from ..errors import exit_code
 from ..fileio import staged_outputs
 from .parser import build_parser
 from .values import check_target, join_negative_values
 
 __all__ = ["BLAS_THREAD_VARIABLES", "build_parser", "exit_code", "main"]
-
-#: the environment variables that set the BLAS threads (OpenBLAS, MKL), before numpy loads
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def main(argv: list[str] | None = None) -> int:

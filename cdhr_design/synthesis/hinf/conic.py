@@ -150,7 +150,6 @@ class Sdp:
 
     def __init__(self):
         self.nvar = 0
-        self._shapes: list[tuple[str, int, int]] = []
         self._cones: list[Affine] = []
         self.q: np.ndarray | None = None
 
@@ -187,7 +186,6 @@ class Sdp:
                 lin[i, j, offset + np.arange(size)] = 1.0
             shape = lin.shape[:2]
             out.append(Affine(lin, np.zeros(shape)))
-            self._shapes.append((spec[0], offset, size))
             offset += size
         return out
 
